@@ -1,0 +1,3 @@
+"""redbench: a benchmark suite for redundancy resolution of redundant manipulators."""
+
+__version__ = "0.1.0"

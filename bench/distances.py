@@ -1,0 +1,151 @@
+"""Robot–obstacle distances from coal through Pinocchio, ``d_min``, and their gradients.
+
+For each collision pair (robot geometry 1, obstacle 2) coal gives the signed distance d,
+the witness points p1, p2 and the unit normal n from 1 to 2 (world frame). Gradient:
+``∂d/∂q = nᵀ (J_p2 − J_p1)`` with the point Jacobian of p on joint j
+``J_p = J_j[:3] − skew(p − o_j) J_j[3:]`` (``LOCAL_WORLD_ALIGNED``); obstacles are fixed
+(J_p2 = 0).
+
+``d_min`` in the paper's sense ("centre"): the smallest, over criterion pairs, of
+``d + r_obstacle`` (the obstacle's centre to the link for round obstacles, §3.2.1);
+"surface": the smallest d. Its gradient is the closest criterion pair's (the minimum is not
+smooth where the closest pair changes; this is the one-sided gradient of the active pair).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+
+class PairDistance(NamedTuple):
+    """One robot–obstacle pair at a configuration (m, world frame)."""
+
+    robot_geometry: str
+    obstacle: str
+    distance: float
+    point_robot: np.ndarray
+    point_obstacle: np.ndarray
+    normal: np.ndarray
+
+
+class DistanceReport(NamedTuple):
+    """All pairs at q, with the paper's d_min and the plain clearance (m)."""
+
+    pairs: tuple[PairDistance, ...]
+    d_min: float
+    d_min_pair: int
+    clearance: float
+    clearance_pair: int
+
+    @property
+    def collisions(self) -> int:
+        """Number of pairs in contact or penetrating (d ≤ 0)."""
+        return sum(p.distance <= 0.0 for p in self.pairs)
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+@dataclass
+class DistanceModel:
+    """What is needed to evaluate distances; shared, read-only. ``new_evaluator`` gives a
+    private evaluator (own ``pin.Data`` and ``GeometryData``) for each user."""
+
+    model: pin.Model
+    geometry: pin.GeometryModel
+    pair_obstacle: tuple[int, ...]
+    pair_offsets: np.ndarray
+    criterion_mask: np.ndarray
+    dmin_mode: str
+    obstacle_names: tuple[str, ...]
+
+    def new_evaluator(self) -> "DistanceEvaluator":
+        return DistanceEvaluator(self)
+
+
+class DistanceEvaluator:
+    """Evaluates pair distances, ``d_min``, clearance and their gradients at q."""
+
+    def __init__(self, dm: DistanceModel):
+        self.dm = dm
+        self.data = dm.model.createData()
+        self.geom_data = pin.GeometryData(dm.geometry)
+        self._q: np.ndarray | None = None
+
+    def _update(self, q: np.ndarray) -> None:
+        if self._q is None or not np.array_equal(q, self._q):
+            pin.computeDistances(self.dm.model, self.data, self.dm.geometry, self.geom_data, q)
+            self._q = np.array(q, copy=True)
+            self._jacobians_at = None
+
+    def raw_distances(self, q: np.ndarray) -> np.ndarray:
+        """Signed distance (m) of every pair, in pair order."""
+        self._update(q)
+        return np.array([r.min_distance for r in self.geom_data.distanceResults])
+
+    def criterion_distances(self, q: np.ndarray) -> np.ndarray:
+        """Per pair, the distance that enters ``d_min`` (inf for pairs outside it)."""
+        d = self.raw_distances(q)
+        if self.dm.dmin_mode == "centre":
+            d = d + self.dm.pair_offsets
+        return np.where(self.dm.criterion_mask, d, np.inf)
+
+    def report(self, q: np.ndarray) -> DistanceReport:
+        self._update(q)
+        pairs = []
+        for k, (pair, res) in enumerate(zip(self.dm.geometry.collisionPairs, self.geom_data.distanceResults)):
+            pairs.append(PairDistance(
+                self.dm.geometry.geometryObjects[pair.first].name,
+                self.dm.obstacle_names[self.dm.pair_obstacle[k]],
+                float(res.min_distance), np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()),
+                np.array(res.normal),
+            ))
+        raw = np.array([p.distance for p in pairs])
+        crit = self.criterion_distances(q)
+        i_dmin, i_clear = int(np.argmin(crit)), int(np.argmin(raw))
+        return DistanceReport(tuple(pairs), float(crit[i_dmin]), i_dmin, float(raw[i_clear]), i_clear)
+
+    def d_min(self, q: np.ndarray) -> float:
+        """The paper's ``d_min`` (m) at q (or the plain clearance in "surface" mode)."""
+        return float(np.min(self.criterion_distances(q)))
+
+    def clearance(self, q: np.ndarray) -> float:
+        """Smallest signed distance (m) over all pairs at q."""
+        return float(np.min(self.raw_distances(q)))
+
+    def pair_gradient(self, q: np.ndarray, k: int) -> np.ndarray:
+        """``∂d_k/∂q`` (1 or m/rad per joint) of pair k at q."""
+        self._update(q)
+        if self._jacobians_at is None:
+            pin.computeJointJacobians(self.dm.model, self.data, q)
+            self._jacobians_at = True
+        pair = self.dm.geometry.collisionPairs[k]
+        res = self.geom_data.distanceResults[k]
+        normal = np.array(res.normal)
+        g1 = self.dm.geometry.geometryObjects[pair.first]
+        g2 = self.dm.geometry.geometryObjects[pair.second]
+        jac = self._point_jacobian(g2.parentJoint, np.array(res.getNearestPoint2())) - self._point_jacobian(
+            g1.parentJoint, np.array(res.getNearestPoint1()))
+        return normal @ jac
+
+    def _point_jacobian(self, joint: int, point: np.ndarray) -> np.ndarray:
+        if joint == 0:
+            return np.zeros((3, self.dm.model.nv))
+        J = pin.getJointJacobian(self.dm.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED)
+        r = point - self.data.oMi[joint].translation
+        return J[:3] - skew(r) @ J[3:]
+
+    def d_min_and_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray]:
+        """``d_min`` (m) and ``∂d_min/∂q``: the gradient of the closest criterion pair."""
+        crit = self.criterion_distances(q)
+        k = int(np.argmin(crit))
+        return float(crit[k]), self.pair_gradient(q, k)
+
+    def all_gradients(self, q: np.ndarray) -> np.ndarray:
+        """``∂d_k/∂q`` for every pair (n_pairs × nv)."""
+        return np.array([self.pair_gradient(q, k) for k in range(len(self.dm.pair_obstacle))])

@@ -1,0 +1,127 @@
+"""End-point paths: lines and circular arcs joined into a polyline, walked at uniform speed.
+
+A path starts at the task point at q0. Segments (lengths in m, angles in rad):
+
+* ``Line(end)``: straight to ``end``;
+* ``Arc(centre, angle, normal)``: rotation of the current point about the axis through
+  ``centre`` along the unit ``normal`` by ``angle`` (right-handed; negative is clockwise
+  seen from the normal's tip).
+
+``point(s)`` is the point at arc length s; the path is walked at uniform speed
+``v = L / T`` over its duration T, so the sample at time t is ``point(v t)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Line:
+    start: np.ndarray
+    end: np.ndarray
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(self.end - self.start))
+
+    def point(self, s: float) -> np.ndarray:
+        """Point at arc length s (m) from the start: ``start + s·(end − start)/L``."""
+        if self.length == 0.0:
+            return self.start.copy()
+        return self.start + (self.end - self.start) * (s / self.length)
+
+
+@dataclass(frozen=True)
+class Arc:
+    start: np.ndarray
+    centre: np.ndarray
+    normal: np.ndarray
+    angle: float
+
+    @property
+    def radius(self) -> float:
+        r = self.start - self.centre
+        return float(np.linalg.norm(r - self.normal * (r @ self.normal)))
+
+    @property
+    def length(self) -> float:
+        return abs(self.angle) * self.radius
+
+    def point(self, s: float) -> np.ndarray:
+        """Rodrigues rotation of ``start − centre`` about ``normal`` by ``angle·s/L``."""
+        phi = self.angle * (s / self.length) if self.length else 0.0
+        r = self.start - self.centre
+        n = self.normal
+        rotated = r * np.cos(phi) + np.cross(n, r) * np.sin(phi) + n * (n @ r) * (1 - np.cos(phi))
+        return self.centre + rotated
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.point(self.length)
+
+
+Segment = Line | Arc
+
+
+@dataclass(frozen=True)
+class PathSamples:
+    """Path samples: ``times`` (s, shape N) and ``points`` (m, shape N×3)."""
+
+    times: np.ndarray
+    points: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+    @property
+    def period(self) -> float:
+        """Sampling period (s): the spacing of the sample times."""
+        return float(self.times[1] - self.times[0]) if len(self.times) > 1 else 0.0
+
+
+@dataclass(frozen=True)
+class Path:
+    """A polyline of segments walked at uniform speed over ``duration`` seconds."""
+
+    segments: tuple[Segment, ...]
+    duration: float
+    parts: int
+
+    @property
+    def length(self) -> float:
+        """Total length (m)."""
+        return float(sum(seg.length for seg in self.segments))
+
+    @property
+    def start(self) -> np.ndarray:
+        return self.segments[0].start
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.segments[-1].end
+
+    def point_at_length(self, s: float) -> np.ndarray:
+        s = min(max(s, 0.0), self.length)
+        for seg in self.segments:
+            if s <= seg.length or seg is self.segments[-1]:
+                return seg.point(min(s, seg.length))
+            s -= seg.length
+        raise AssertionError("unreachable")
+
+    def point_at_time(self, t: float) -> np.ndarray:
+        """Point at time t (s): uniform speed ``L/T`` along the path."""
+        return self.point_at_length(self.length * min(max(t / self.duration, 0.0), 1.0))
+
+    def samples(self, parts: int | None = None) -> PathSamples:
+        """``parts + 1`` samples at times ``i·T/parts`` (the scene's own parts by default)."""
+        parts = self.parts if parts is None else parts
+        times = np.linspace(0.0, self.duration, parts + 1)
+        return PathSamples(times, np.array([self.point_at_time(t) for t in times]))
+
+    def resampled(self, period: float) -> PathSamples:
+        """Samples at a method's own sampling period (s): ``round(T/period)`` parts."""
+        parts = max(1, int(round(self.duration / period)))
+        return self.samples(parts)

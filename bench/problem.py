@@ -1,0 +1,160 @@
+"""A :class:`Problem`: what a method is handed, loaded from a scene file and checked.
+
+``load_problem(name_or_path)`` reads the scene, loads the robot, builds the obstacles into
+a Pinocchio ``GeometryModel`` with robot–obstacle pairs, the path from the task point at q0,
+the criterion, and checks that the problem can run: q0 within the joint limits, the path
+within reach (for robots with an analytic manifold, through its feasibility), and no
+obstacle overlapping the robot at q0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path as FilePath
+
+import numpy as np
+import pinocchio as pin
+
+from bench.criterion import Criterion
+from bench.distances import DistanceEvaluator, DistanceModel
+from bench.errors import InfeasibleProblemError, SceneFileError, UnknownNameError
+from bench.obstacles import build_scene_geometry
+from bench.path import Arc, Line, Path, PathSamples
+from bench.scene import SceneSpec, read_scene
+from robots import Robot, load_robot
+
+REACH_CHECK_SAMPLES = 400
+
+
+@dataclass
+class Problem:
+    """Everything a method and the harness need for one scene (SI units).
+
+    ``samples`` are the scene's own path samples; ``samples_at(period)`` resamples at a
+    method's sampling period. ``distances()`` gives a private distance evaluator.
+    """
+
+    scene: SceneSpec
+    robot: Robot
+    task_space: str
+    q0: np.ndarray
+    path: Path
+    samples: PathSamples
+    criterion: Criterion
+    distance_model: DistanceModel
+    start_orientation: np.ndarray
+
+    @property
+    def name(self) -> str:
+        return self.scene.name
+
+    @property
+    def geometry_model(self) -> pin.GeometryModel:
+        return self.distance_model.geometry
+
+    def distances(self) -> DistanceEvaluator:
+        """A new distance evaluator with its own Pinocchio and coal data."""
+        return self.distance_model.new_evaluator()
+
+    def samples_at(self, period: float | None) -> PathSamples:
+        """Path samples at ``period`` (s), or the scene's own samples for None."""
+        return self.samples if period is None else self.path.resampled(period)
+
+    def target(self, point: np.ndarray):
+        """The task target for a path point (m): its task-space coordinates, or for the
+        ``pose`` task a ``pin.SE3`` with the orientation held at q0's."""
+        if self.task_space == "xy":
+            return np.asarray(point[:2], float)
+        if self.task_space == "xyz":
+            return np.asarray(point, float)
+        return pin.SE3(self.start_orientation, np.asarray(point, float))
+
+    def method_defaults(self, method: str) -> dict:
+        return dict(self.scene.method_defaults.get(method, {}))
+
+
+def _build_path(scene: SceneSpec, start: np.ndarray) -> Path:
+    segments = []
+    current = start
+    for seg in scene.segments:
+        if seg.type == "line":
+            segment = Line(current, seg.to)
+        else:
+            segment = Arc(current, seg.centre, seg.normal, seg.angle)
+        segments.append(segment)
+        current = segment.end
+    return Path(tuple(segments), scene.duration, scene.parts)
+
+
+def _fmt(values: np.ndarray, scale: float) -> str:
+    return "(" + ", ".join(f"{v / scale:.6g}" for v in values) + ")"
+
+
+def load_problem(name_or_path: str | FilePath) -> Problem:
+    """Load and check a scene (by name such as ``paper-s1`` or by path to a TOML file)."""
+    scene = read_scene(name_or_path)
+    try:
+        robot = load_robot(scene.robot)
+    except UnknownNameError as exc:
+        raise SceneFileError(scene.path, "robot", str(exc)) from None
+    if scene.task_space not in robot.task_spaces:
+        raise SceneFileError(scene.path, "task_space",
+                             f"robot {robot.name!r} supports {', '.join(robot.task_spaces)}, not {scene.task_space!r}")
+    if len(scene.q0) != robot.nq:
+        raise SceneFileError(scene.path, "q0", f"robot {robot.name!r} has {robot.nq} joints, q0 has {len(scene.q0)}")
+    q0 = scene.q0
+    for i, name in enumerate(robot.joint_names):
+        if not robot.q_lower[i] <= q0[i] <= robot.q_upper[i]:
+            raise InfeasibleProblemError(
+                f"{scene.path}: q0[{i}] ({name}) = {q0[i]:.6g} is outside the joint limits "
+                f"[{robot.q_lower[i]:.6g}, {robot.q_upper[i]:.6g}]")
+
+    placement = robot.frame_placement(q0)
+    path = _build_path(scene, placement.translation.copy())
+    _check_reach(scene, robot, path)
+
+    geometry, pairs = build_scene_geometry(robot.collision_model, scene.obstacles)
+    links = scene.criterion.links
+    robot_geoms = [g.name for g in robot.collision_model.geometryObjects]
+    if links is not None:
+        for link in links:
+            if link not in robot_geoms:
+                raise SceneFileError(scene.path, "criterion.links",
+                                     f"unknown robot geometry {link!r}; known: {', '.join(robot_geoms)}")
+    mask = np.array([scene.obstacles[o].criterion and (links is None or robot_geoms[g] in links) for g, o in pairs])
+    if not mask.any():
+        raise SceneFileError(scene.path, "obstacles", "no obstacle enters the criterion (criterion = true)")
+    distance_model = DistanceModel(
+        model=robot.model, geometry=geometry, pair_obstacle=tuple(o for _, o in pairs),
+        pair_offsets=np.array([scene.obstacles[o].centre_offset for _, o in pairs]),
+        criterion_mask=mask, dmin_mode=scene.criterion.dmin,
+        obstacle_names=tuple(o.name for o in scene.obstacles),
+    )
+    problem = Problem(scene=scene, robot=robot, task_space=scene.task_space, q0=q0, path=path,
+                      samples=path.samples(), criterion=Criterion(scene.criterion.k_p, scene.criterion.lam),
+                      distance_model=distance_model, start_orientation=placement.rotation.copy())
+    report = problem.distances().report(q0)
+    for pair in report.pairs:
+        if pair.distance <= 0.0 and scene.obstacles[scene_index(scene, pair.obstacle)].shape != "point":
+            raise InfeasibleProblemError(
+                f"{scene.path}: obstacle {pair.obstacle!r} overlaps robot geometry {pair.robot_geometry!r} at q0 "
+                f"(signed distance {pair.distance / scene.scale:.6g} {scene.unit})")
+    return problem
+
+
+def scene_index(scene: SceneSpec, obstacle: str) -> int:
+    return [o.name for o in scene.obstacles].index(obstacle)
+
+
+def _check_reach(scene: SceneSpec, robot: Robot, path: Path) -> None:
+    """Every point of the path (sampled finely) must be reachable: for a robot with an
+    analytic manifold, its θs interval must be non-empty. Robots without one (the Panda)
+    are not checked here: a method that cannot reach a sample fails that cell."""
+    manifold = robot.manifold(scene.task_space)
+    fine = path.samples(max(REACH_CHECK_SAMPLES, scene.parts))
+    for t, point in zip(fine.times, fine.points):
+        target = point[:2] if scene.task_space == "xy" else point
+        if manifold is not None and manifold.feasible_interval(target) is None:
+            raise InfeasibleProblemError(
+                f"{scene.path}: the path leaves the reach of robot {robot.name!r} at t = {t:.4g} s, "
+                f"point {_fmt(point, scene.scale)} {scene.unit}: no feasible self-motion interval")

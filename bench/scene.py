@@ -1,0 +1,306 @@
+"""Scene files (``robots/scenes/*.toml``): parsing and validation into a :class:`SceneSpec`.
+
+A scene file gives, in its own ``unit`` for lengths (angles always in rad):
+
+* ``robot``, ``task_space``, ``q0`` (numbers or strings such as ``"pi/6"``);
+* ``[[obstacles]]``: ``shape`` = circle | sphere | cylinder | box | point, with
+  ``centre``, ``radius``, ``length``, ``size``, ``rpy`` as the shape needs, and
+  ``criterion`` (bool, default true): whether it enters ``d_min``;
+* ``[path]``: ``duration`` (s), ``parts``, ``[[path.segments]]`` of ``type`` line (``to``)
+  or arc (``centre``, ``angle`` in rad, optional ``normal``);
+* ``[criterion]``: ``k_p`` (per unit²), ``lambda`` (unit), ``dmin`` = centre | surface,
+  optional ``links``: the robot geometries that enter ``d_min`` (default all);
+* ``[methods.NAME]``: per-method parameter defaults (SI units).
+
+Every malformed key raises :class:`SceneFileError` naming the file and the key.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bench.errors import SceneFileError, UnknownNameError
+
+SCENES_DIR = Path(__file__).resolve().parent.parent / "robots" / "scenes"
+UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
+SHAPES = ("circle", "sphere", "cylinder", "box", "point")
+SEGMENT_TYPES = ("line", "arc")
+DMIN_MODES = ("centre", "surface")
+_TOP_KEYS = {"name", "description", "robot", "unit", "task_space", "q0", "obstacles", "path",
+             "criterion", "methods", "reconstructed", "notes"}
+_ANGLE = re.compile(r"^\s*(?P<sign>[-+])?\s*(?P<num>\d+(\.\d*)?)?\s*\*?\s*pi\s*(/\s*(?P<den>\d+(\.\d*)?))?\s*$")
+
+
+@dataclass(frozen=True)
+class ObstacleSpec:
+    """An obstacle in SI units. ``centre`` is 3-D (planar files give 2 values, z = 0)."""
+
+    name: str
+    shape: str
+    centre: np.ndarray
+    radius: float = 0.0
+    length: float = 0.0
+    size: np.ndarray | None = None
+    rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    criterion: bool = True
+
+    @property
+    def centre_offset(self) -> float:
+        """Distance (m) from the obstacle's centre to its surface for round shapes
+        (circle, sphere, cylinder: r; point: 0), used for ``d_min`` in the paper's sense."""
+        return self.radius if self.shape in ("circle", "sphere", "cylinder") else 0.0
+
+
+@dataclass(frozen=True)
+class SegmentSpec:
+    type: str
+    to: np.ndarray | None = None
+    centre: np.ndarray | None = None
+    angle: float = 0.0
+    normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+
+
+@dataclass(frozen=True)
+class CriterionSpec:
+    """Eq. 5 in SI: ``H = k_p (d_min − λ)²`` for ``d_min ≤ λ``; ``k_p`` in 1/m², λ in m."""
+
+    k_p: float
+    lam: float
+    dmin: str = "centre"
+    links: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    """A validated scene, SI units."""
+
+    name: str
+    path: Path
+    description: str
+    robot: str
+    unit: str
+    task_space: str
+    q0: np.ndarray
+    obstacles: tuple[ObstacleSpec, ...]
+    duration: float
+    parts: int
+    segments: tuple[SegmentSpec, ...]
+    criterion: CriterionSpec
+    method_defaults: dict[str, dict[str, Any]]
+    reconstructed: bool
+    content: bytes
+
+    @property
+    def scale(self) -> float:
+        """Metres per unit of the file."""
+        return UNITS[self.unit]
+
+
+def scene_names(directory: Path = SCENES_DIR) -> list[str]:
+    """Names of the scene files in ``directory``, sorted."""
+    return sorted(p.stem for p in directory.glob("*.toml"))
+
+
+def resolve_scene_path(name_or_path: str | Path) -> Path:
+    """A scene name (``paper-s1``) or a path to a TOML file; unknown names list the known."""
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".toml" or candidate.exists():
+        if not candidate.is_file():
+            raise SceneFileError(candidate, None, "no such scene file")
+        return candidate
+    path = SCENES_DIR / f"{name_or_path}.toml"
+    if not path.is_file():
+        raise UnknownNameError("scene", str(name_or_path), scene_names())
+    return path
+
+
+class _Reader:
+    """Typed access to a TOML table that reports the file and the dotted key on error."""
+
+    def __init__(self, path: Path, table: dict, prefix: str = ""):
+        self.path, self.table, self.prefix = path, table, prefix
+
+    def key(self, name: str) -> str:
+        return f"{self.prefix}{name}"
+
+    def fail(self, name: str | None, problem: str) -> SceneFileError:
+        return SceneFileError(self.path, self.key(name) if name else (self.prefix.rstrip(".") or None), problem)
+
+    def has(self, name: str) -> bool:
+        return name in self.table
+
+    def get(self, name: str, default: Any = ..., *, required: bool = True) -> Any:
+        if name not in self.table:
+            if default is not ...:
+                return default
+            raise self.fail(name, "missing")
+        return self.table[name]
+
+    def number(self, name: str, default: Any = ..., *, positive: bool = False, nonnegative: bool = False) -> float:
+        value = self.get(name, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(name, f"expected a number, got {value!r}")
+        if positive and not value > 0:
+            raise self.fail(name, f"must be > 0, got {value!r}")
+        if nonnegative and value < 0:
+            raise self.fail(name, f"must be >= 0, got {value!r}")
+        return float(value)
+
+    def angle(self, name: str) -> float:
+        value = self.get(name)
+        try:
+            return parse_angle_or_number(value)
+        except ValueError as exc:
+            raise self.fail(name, str(exc)) from None
+
+    def choice(self, name: str, options: tuple[str, ...], default: Any = ...) -> str:
+        value = self.get(name, default)
+        if value not in options:
+            raise self.fail(name, f"{value!r} is not one of: {', '.join(options)}")
+        return value
+
+    def vector(self, name: str, sizes: tuple[int, ...], default: Any = ...) -> np.ndarray:
+        value = self.get(name, default)
+        if not isinstance(value, list) or len(value) not in sizes:
+            raise self.fail(name, f"expected a list of {' or '.join(map(str, sizes))} numbers, got {value!r}")
+        try:
+            return np.array([parse_angle_or_number(v) for v in value], dtype=float)
+        except ValueError as exc:
+            raise self.fail(name, str(exc)) from None
+
+    def table_list(self, name: str) -> list[dict]:
+        value = self.get(name, [])
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.fail(name, "expected an array of tables ([[...]])")
+        return value
+
+    def sub(self, name: str, default: Any = ...) -> "_Reader":
+        value = self.get(name, default)
+        if not isinstance(value, dict):
+            raise self.fail(name, "expected a table")
+        return _Reader(self.path, value, f"{self.prefix}{name}.")
+
+    def item(self, name: str, index: int, table: dict) -> "_Reader":
+        return _Reader(self.path, table, f"{self.prefix}{name}[{index}].")
+
+
+def parse_angle_or_number(value: Any) -> float:
+    """A number, or a string ``[-][a*]pi[/b]`` such as ``"pi/6"`` or ``"-3*pi/4"`` (rad)."""
+    if isinstance(value, bool):
+        raise ValueError(f"expected a number, got {value!r}")
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, str):
+        m = _ANGLE.match(value)
+        if m:
+            num = float(m["num"]) if m["num"] else 1.0
+            den = float(m["den"]) if m["den"] else 1.0
+            return (-1.0 if m["sign"] == "-" else 1.0) * num * math.pi / den
+    raise ValueError(f"expected a number or an angle such as 'pi/6', got {value!r}")
+
+
+def _point3(values: np.ndarray) -> np.ndarray:
+    return np.append(values, 0.0) if len(values) == 2 else values
+
+
+def _names(reader: _Reader, name: str) -> tuple[str, ...] | None:
+    value = reader.get(name, None)
+    if value is None:
+        return None
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        raise reader.fail(name, f"expected a non-empty list of names, got {value!r}")
+    return tuple(value)
+
+
+def read_scene(name_or_path: str | Path) -> SceneSpec:
+    """Read and validate a scene file (by name or path) into SI units."""
+    path = resolve_scene_path(name_or_path)
+    content = path.read_bytes()
+    try:
+        raw = tomllib.loads(content.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SceneFileError(path, None, f"not valid TOML: {exc}") from None
+    top = _Reader(path, raw)
+    unknown = sorted(set(raw) - _TOP_KEYS)
+    if unknown:
+        raise top.fail(unknown[0], f"unknown key; valid keys: {', '.join(sorted(_TOP_KEYS))}")
+    unit = top.choice("unit", tuple(UNITS))
+    scale = UNITS[unit]
+    robot = top.get("robot")
+    if not isinstance(robot, str):
+        raise top.fail("robot", f"expected a robot name, got {robot!r}")
+    task_space = top.choice("task_space", ("xy", "xyz", "pose"))
+    q0 = top.vector("q0", tuple(range(1, 64)))
+
+    obstacles = []
+    for i, table in enumerate(top.table_list("obstacles")):
+        r = top.item("obstacles", i, table)
+        shape = r.choice("shape", SHAPES)
+        name = r.get("name", f"obstacle{i}")
+        centre = _point3(r.vector("centre", (2, 3))) * scale
+        kwargs: dict[str, Any] = {}
+        if shape in ("circle", "sphere", "cylinder"):
+            if r.has("diameter") and not r.has("radius"):
+                kwargs["radius"] = r.number("diameter", positive=True) * scale / 2
+            else:
+                kwargs["radius"] = r.number("radius", positive=True) * scale
+        if shape == "cylinder":
+            kwargs["length"] = r.number("length", positive=True) * scale
+        if shape == "box":
+            kwargs["size"] = r.vector("size", (3,)) * scale
+            if np.any(kwargs["size"] <= 0):
+                raise r.fail("size", "every side must be > 0")
+        if r.has("rpy"):
+            kwargs["rpy"] = r.vector("rpy", (3,))
+        criterion = r.get("criterion", True)
+        if not isinstance(criterion, bool):
+            raise r.fail("criterion", f"expected true or false, got {criterion!r}")
+        obstacles.append(ObstacleSpec(name=str(name), shape=shape, centre=centre, criterion=criterion, **kwargs))
+    names = [o.name for o in obstacles]
+    if len(set(names)) != len(names):
+        raise top.fail("obstacles", f"obstacle names must be unique, got {names}")
+
+    p = top.sub("path")
+    duration = p.number("duration", positive=True)
+    parts = p.get("parts")
+    if isinstance(parts, bool) or not isinstance(parts, int) or parts < 1:
+        raise p.fail("parts", f"expected a positive integer, got {parts!r}")
+    segments = []
+    seg_tables = p.table_list("segments")
+    if not seg_tables:
+        raise p.fail("segments", "at least one segment is needed")
+    for i, table in enumerate(seg_tables):
+        s = p.item("segments", i, table)
+        kind = s.choice("type", SEGMENT_TYPES)
+        if kind == "line":
+            segments.append(SegmentSpec("line", to=_point3(s.vector("to", (2, 3))) * scale))
+        else:
+            normal = s.vector("normal", (3,), [0.0, 0.0, 1.0])
+            if np.linalg.norm(normal) == 0:
+                raise s.fail("normal", "must be non-zero")
+            segments.append(SegmentSpec("arc", centre=_point3(s.vector("centre", (2, 3))) * scale,
+                                        angle=s.angle("angle"), normal=normal / np.linalg.norm(normal)))
+
+    c = top.sub("criterion")
+    criterion = CriterionSpec(k_p=c.number("k_p", nonnegative=True) / scale**2,
+                              lam=c.number("lambda", positive=True) * scale,
+                              dmin=c.choice("dmin", DMIN_MODES, "centre"),
+                              links=_names(c, "links"))
+    methods = top.get("methods", {})
+    if not isinstance(methods, dict) or not all(isinstance(v, dict) for v in methods.values()):
+        raise top.fail("methods", "expected tables [methods.NAME]")
+    reconstructed = top.get("reconstructed", False)
+    return SceneSpec(
+        name=str(top.get("name", path.stem)), path=path, description=str(top.get("description", "")),
+        robot=robot, unit=unit, task_space=task_space, q0=q0, obstacles=tuple(obstacles),
+        duration=duration, parts=parts, segments=tuple(segments), criterion=criterion,
+        method_defaults={k: dict(v) for k, v in methods.items()}, reconstructed=bool(reconstructed),
+        content=content,
+    )

@@ -1,0 +1,98 @@
+"""``redbench show SCENE``: a scene's summary in its own unit, and an optional plot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from bench.problem import Problem
+
+
+def describe(problem: Problem) -> str:
+    """A plain-text summary: robot, q0, task point at q0, obstacles, path, initial d_min."""
+    s = problem.scene
+    u, scale = s.unit, s.scale
+    robot = problem.robot
+    fmt = lambda v: "(" + ", ".join(f"{x / scale:.2f}" for x in v) + ")"  # noqa: E731
+    dims = 2 if robot.planar else 3
+    report = problem.distances().report(problem.q0)
+    lines = [
+        f"scene      {s.name}{'  [coordinates reconstructed]' if s.reconstructed else ''}",
+        f"file       {s.path}",
+        f"about      {s.description}",
+        f"robot      {robot.name} ({robot.nq} joints: {', '.join(robot.joint_names)}), task {s.task_space}, "
+        f"frame {robot.task_frame}",
+        f"self-motion {', '.join(robot.self_motion_joints[s.task_space])}"
+        f" ({'analytic manifold' if robot.manifold(s.task_space) else 'numeric manifold'})",
+        "q0         " + ", ".join(f"{n}={v:.6g}" for n, v in zip(robot.joint_names, problem.q0)),
+        f"task point {fmt(robot.task_point(problem.q0)[:dims])} {u} at q0",
+        "obstacles:",
+    ]
+    for o in s.obstacles:
+        extra = {"circle": f"radius {o.radius / scale:.2f} {u}", "sphere": f"radius {o.radius / scale:.2f} {u}",
+                 "cylinder": f"radius {o.radius / scale:.2f} {u}, length {o.length / scale:.2f} {u}",
+                 "box": f"size {fmt(o.size)} {u}" if o.size is not None else "", "point": ""}[o.shape]
+        lines.append(f"  {o.name:<20} {o.shape:<8} at {fmt(o.centre[:dims])} {u} {extra}"
+                     f"{'' if o.criterion else '  (collision only)'}")
+    lines += [
+        f"path       {len(problem.path.segments)} segment(s), length {problem.path.length / scale:.2f} {u}, "
+        f"from {fmt(problem.path.start[:dims])} to {fmt(problem.path.end[:dims])} {u}, "
+        f"{problem.scene.duration:g} s, {len(problem.samples)} samples ({problem.scene.parts} parts)",
+        f"criterion  k_p = {s.criterion.k_p * scale**2:g} per {u}^2, lambda = {s.criterion.lam / scale:g} {u}, "
+        f"d_min = {s.criterion.dmin}",
+        f"d_min(q0)  {report.d_min / scale:.2f} {u} (pair {report.pairs[report.d_min_pair].robot_geometry} / "
+        f"{report.pairs[report.d_min_pair].obstacle}); clearance {report.clearance / scale:.2f} {u}; "
+        f"H_v = {problem.criterion.value(report.d_min):.6g}",
+    ]
+    return "\n".join(lines)
+
+
+def plot_scene(problem: Problem, out: Path) -> None:
+    """Draw the robot at q0, the obstacles and the path (planar: x-y; spatial: 3-D)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Rectangle
+
+    s, scale = problem.scene, problem.scene.scale
+    robot = problem.robot
+    pts = robot.draw_points(problem.q0) / scale
+    path = problem.path.samples(200).points / scale
+    samples = problem.samples.points / scale
+    if robot.planar:
+        fig, ax = plt.subplots(figsize=(6, 6))
+        for o in s.obstacles:
+            c = o.centre / scale
+            if o.shape in ("circle", "sphere", "cylinder"):
+                ax.add_patch(Circle(c[:2], o.radius / scale, color="tab:red", alpha=0.4))
+            elif o.shape == "box":
+                w, h = o.size[0] / scale, o.size[1] / scale
+                ax.add_patch(Rectangle((c[0] - w / 2, c[1] - h / 2), w, h, color="tab:gray", alpha=0.5))
+            else:
+                ax.plot(c[0], c[1], "kx")
+            ax.annotate(o.name, c[:2])
+        ax.plot(path[:, 0], path[:, 1], "b-", lw=1, label="path")
+        ax.plot(samples[:, 0], samples[:, 1], "b.", ms=4)
+        ax.plot(pts[:, 0], pts[:, 1], "ko-", lw=2, label="robot at q0")
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"x [{s.unit}]")
+        ax.set_ylabel(f"y [{s.unit}]")
+    else:
+        fig = plt.figure(figsize=(7, 6))
+        ax = fig.add_subplot(projection="3d")
+        u, v = np.mgrid[0 : 2 * np.pi : 20j, 0 : np.pi : 10j]
+        for o in s.obstacles:
+            c, r = o.centre / scale, max(o.radius, 1e-3) / scale
+            ax.plot_surface(c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v),
+                            c[2] + r * np.cos(v), color="tab:red", alpha=0.4)
+        ax.plot(path[:, 0], path[:, 1], path[:, 2], "b-", label="path")
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "ko-", lw=2, label="robot at q0")
+        ax.set_xlabel(f"x [{s.unit}]")
+        ax.set_ylabel(f"y [{s.unit}]")
+        ax.set_zlabel(f"z [{s.unit}]")
+    ax.set_title(f"{s.name}: robot at q0, obstacles and path")
+    ax.legend(loc="best")
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    plt.close(fig)

@@ -1,0 +1,195 @@
+"""The robot interface every method sees: kinematics from Pinocchio, geometry for coal.
+
+A :class:`Robot` wraps a Pinocchio model loaded from a URDF, the robot's own collision
+geometry (a ``pin.GeometryModel``), the task frame, joint limits, the self-motion variable
+per task space and, where one exists, an analytic self-motion manifold.
+
+Units: metres, radians, seconds. Task spaces:
+
+* ``xy``: the task frame's origin, world x and y (planar robots), 2 rows;
+* ``xyz``: the task frame's origin in the world, 3 rows;
+* ``pose``: position and orientation, Jacobian rows ``[linear; angular]`` in the
+  ``LOCAL_WORLD_ALIGNED`` convention, 6 rows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple, Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from bench.errors import UnknownNameError
+
+TASK_SPACES = ("xy", "xyz", "pose")
+_TASK_ROWS = {"xy": slice(0, 2), "xyz": slice(0, 3), "pose": slice(0, 6)}
+
+
+class Interval(NamedTuple):
+    """A closed interval ``[low, high]`` of the self-motion variable (rad or m)."""
+
+    low: float
+    high: float
+
+    def contains(self, x: float, tol: float = 0.0) -> bool:
+        return self.low - tol <= x <= self.high + tol
+
+    def clip(self, x: float) -> float:
+        return float(min(max(x, self.low), self.high))
+
+
+class ManifoldPoint(NamedTuple):
+    """The result of evaluating a self-motion manifold ``q = G(target, θs, branch)``.
+
+    ``q`` is ``None`` exactly when ``feasible`` is false (never NaN).
+    """
+
+    q: np.ndarray | None
+    feasible: bool
+
+
+class Manifold(Protocol):
+    """An analytic self-motion manifold of a robot for one task space.
+
+    ``self_motion`` are the indices (into q) of the self-motion variable θs; the other
+    joints follow from ``configuration``. ``branches`` lists the arm-configuration signs.
+    """
+
+    self_motion: tuple[int, ...]
+    branches: tuple[int, ...]
+
+    def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int) -> ManifoldPoint:
+        """``q = G(target, θs, branch)``, or infeasible."""
+
+    def feasible_interval(self, target: np.ndarray, near: float | None = None) -> Interval | None:
+        """The feasible interval of θs for ``target`` (the one containing ``near``), or None."""
+
+    def branch_of(self, q: np.ndarray) -> int:
+        """The branch (arm-configuration sign) that configuration ``q`` lies on."""
+
+
+@dataclass
+class Robot:
+    """A robot as every method and the harness see it.
+
+    Attributes:
+        name: registry name.
+        model: Pinocchio kinematic model (SI units).
+        collision_model: the robot's own collision geometry (no obstacles).
+        task_frame: name of the frame whose origin (or pose) is the task.
+        task_spaces: task spaces the robot supports; the first is its default.
+        self_motion_joints: per task space, the joint names of the self-motion variable.
+        manifolds: per task space, an analytic manifold if there is one.
+        planar: True for robots that move in the world x-y plane.
+        draw_frames: frames whose origins, joined in order, draw the robot as a polyline.
+        urdf_path: the URDF the model was loaded from.
+    """
+
+    name: str
+    model: pin.Model
+    collision_model: pin.GeometryModel
+    task_frame: str
+    task_spaces: tuple[str, ...]
+    self_motion_joints: dict[str, tuple[str, ...]]
+    manifolds: dict[str, Manifold] = field(default_factory=dict)
+    planar: bool = False
+    draw_frames: tuple[str, ...] = ()
+    urdf_path: str = ""
+
+    def __post_init__(self) -> None:
+        self.task_frame_id = self.model.getFrameId(self.task_frame)
+        self.data = self.model.createData()
+
+    # --- sizes and limits -------------------------------------------------------------
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(self.model.names[1:])
+
+    @property
+    def q_lower(self) -> np.ndarray:
+        """Lower joint position limits (rad or m)."""
+        return np.array(self.model.lowerPositionLimit)
+
+    @property
+    def q_upper(self) -> np.ndarray:
+        """Upper joint position limits (rad or m)."""
+        return np.array(self.model.upperPositionLimit)
+
+    @property
+    def v_max(self) -> np.ndarray:
+        """Joint velocity limits (rad/s or m/s), symmetric."""
+        return np.array(self.model.velocityLimit)
+
+    def task_dim(self, task_space: str) -> int:
+        self.check_task_space(task_space)
+        return {"xy": 2, "xyz": 3, "pose": 6}[task_space]
+
+    def check_task_space(self, task_space: str) -> None:
+        if task_space not in self.task_spaces:
+            raise UnknownNameError(f"task space of robot {self.name!r}", task_space, self.task_spaces)
+
+    def self_motion_indices(self, task_space: str) -> tuple[int, ...]:
+        """Indices into q of the self-motion variable θs for ``task_space``."""
+        self.check_task_space(task_space)
+        names = self.self_motion_joints[task_space]
+        return tuple(self.model.idx_qs[self.model.getJointId(n)] for n in names)
+
+    def manifold(self, task_space: str) -> Manifold | None:
+        """The analytic self-motion manifold for ``task_space``, if the robot has one."""
+        return self.manifolds.get(task_space)
+
+    def within_limits(self, q: np.ndarray, tol: float = 1e-12) -> bool:
+        return bool(np.all(q >= self.q_lower - tol) and np.all(q <= self.q_upper + tol))
+
+    # --- kinematics ---------------------------------------------------------------------
+    def frame_placement(self, q: np.ndarray, data: pin.Data | None = None) -> pin.SE3:
+        """World placement of the task frame at q (forward kinematics)."""
+        data = data or self.data
+        pin.framesForwardKinematics(self.model, data, q)
+        return data.oMf[self.task_frame_id].copy()
+
+    def task_point(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
+        """World position (m) of the task frame's origin at q, 3 components."""
+        return self.frame_placement(q, data).translation.copy()
+
+    def task_value(self, q: np.ndarray, task_space: str, data: pin.Data | None = None):
+        """The task at q: a position vector for ``xy``/``xyz``, a ``pin.SE3`` for ``pose``."""
+        placement = self.frame_placement(q, data)
+        if task_space == "pose":
+            return placement
+        return placement.translation[_TASK_ROWS[task_space]].copy()
+
+    def task_jacobian(self, q: np.ndarray, task_space: str, data: pin.Data | None = None) -> np.ndarray:
+        """Task Jacobian at q, ``LOCAL_WORLD_ALIGNED``, rows of the task space (m/rad, 1)."""
+        data = data or self.data
+        J = pin.computeFrameJacobian(self.model, data, q, self.task_frame_id, pin.LOCAL_WORLD_ALIGNED)
+        return J[_TASK_ROWS[task_space]].copy()
+
+    def draw_points(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
+        """World positions (k×3, m) of ``draw_frames`` at q: the robot as a polyline."""
+        data = data or self.data
+        pin.framesForwardKinematics(self.model, data, q)
+        return np.array([data.oMf[self.model.getFrameId(f)].translation for f in self.draw_frames])
+
+
+def segment_capsule(name: str, model: pin.Model, joint: str, start: np.ndarray, end: np.ndarray,
+                    radius: float = 0.0) -> pin.GeometryObject:
+    """A capsule of ``radius`` (m) whose axis is the segment start→end in ``joint``'s frame.
+
+    With radius 0 the capsule is the segment itself, so coal's distance to a point is the
+    point-to-segment distance.
+    """
+    import coal
+
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    axis = end - start
+    length = float(np.linalg.norm(axis))
+    rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis / length).matrix()
+    placement = pin.SE3(rotation, (start + end) / 2)
+    jid = model.getJointId(joint)
+    return pin.GeometryObject(name, jid, placement, coal.Capsule(radius, length))

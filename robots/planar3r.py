@@ -1,0 +1,116 @@
+"""The paper's planar 3R arm and its analytic self-motion manifold (paper §3.1).
+
+Convention (paper Fig. 2): angles from +y, clockwise positive; link i points along
+``(sin φi, cos φi)``, ``φi = θ1 + … + θi``. Self-motion variable θ1 (joint 1).
+
+Manifold, for the end point W and θ1 (paper Eq. 4, e = ±1 the elbow sign):
+
+* ``S = l1 (sin θ1, cos θ1)``, ``a = |SW|``, feasible iff ``|l2 − l3| ≤ a ≤ l2 + l3``;
+* ``θ3 = e (π − arccos((l2² + l3² − a²) / (2 l2 l3)))``;
+* ``θ2 = ∠(OS → SW) − e · arccos((a² + l2² − l3²) / (2 a l2))``, the first term the signed
+  clockwise angle from OS to SW, wrapped to (−π, π].
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from robots.base import Interval, ManifoldPoint, Robot, segment_capsule
+from robots.planar_geometry import clipped_acos, wrap_angle
+
+URDF = Path(__file__).parent / "urdf" / "planar3r.urdf"
+LINK_LENGTHS_M = (0.1, 0.1, 0.1)
+
+
+def clockwise_angle(x: float, y: float) -> float:
+    """Angle (rad) of the vector (x, y) from +y, clockwise positive: ``atan2(x, y)``."""
+    return math.atan2(x, y)
+
+
+class Planar3RManifold:
+    """``q = G(W, θ1, e)`` for the planar 3R arm; see the module docstring."""
+
+    self_motion = (0,)
+    branches = (1, -1)
+
+    def __init__(self, lengths: tuple[float, float, float] = LINK_LENGTHS_M):
+        self.l1, self.l2, self.l3 = lengths
+
+    def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int) -> ManifoldPoint:
+        xw, yw = float(target[0]), float(target[1])
+        theta1 = float(np.atleast_1d(theta_s)[0])
+        e = 1 if branch >= 0 else -1
+        sx, sy = self.l1 * math.sin(theta1), self.l1 * math.cos(theta1)
+        swx, swy = xw - sx, yw - sy
+        a = math.hypot(swx, swy)
+        tol = 1e-12
+        if a < abs(self.l2 - self.l3) - tol or a > self.l2 + self.l3 + tol or a < tol:
+            return ManifoldPoint(None, False)
+        theta3 = e * (math.pi - clipped_acos((self.l2**2 + self.l3**2 - a**2) / (2 * self.l2 * self.l3)))
+        os_to_sw = wrap_angle(clockwise_angle(swx, swy) - theta1)
+        angle_wse = clipped_acos((a**2 + self.l2**2 - self.l3**2) / (2 * a * self.l2))
+        theta2 = wrap_angle(os_to_sw - e * angle_wse)
+        return ManifoldPoint(np.array([theta1, theta2, theta3]), True)
+
+    def feasible_interval(self, target: np.ndarray, near: float | None = None) -> Interval | None:
+        """θ1 interval where ``|l2 − l3| ≤ |SW| ≤ l2 + l3``.
+
+        With ``ρ = |OW|``, ``α`` the clockwise angle of W from +y and
+        ``|SW|² = ρ² + l1² − 2 l1 ρ cos(θ1 − α)``, the condition is
+        ``cos(θ1 − α) ≥ c_out = (ρ² + l1² − (l2 + l3)²) / (2 l1 ρ)`` and
+        ``cos(θ1 − α) ≤ c_in = (ρ² + l1² − (l2 − l3)²) / (2 l1 ρ)``. Returns the piece
+        containing ``near`` (or the one nearest to it), None if nothing is feasible.
+        """
+        xw, yw = float(target[0]), float(target[1])
+        rho = math.hypot(xw, yw)
+        if rho < 1e-15:
+            return Interval(-math.pi, math.pi) if abs(self.l1 - (self.l2 + self.l3)) < 1e-12 else None
+        alpha = clockwise_angle(xw, yw)
+        c_out = (rho**2 + self.l1**2 - (self.l2 + self.l3) ** 2) / (2 * self.l1 * rho)
+        c_in = (rho**2 + self.l1**2 - (self.l2 - self.l3) ** 2) / (2 * self.l1 * rho)
+        if c_out > 1 or c_in < -1:
+            return None
+        outer = math.pi if c_out <= -1 else math.acos(c_out)
+        inner = 0.0 if c_in >= 1 else math.acos(c_in)
+        pieces = [Interval(alpha + inner, alpha + outer), Interval(alpha - outer, alpha - inner)]
+        if inner == 0.0:
+            pieces = [Interval(alpha - outer, alpha + outer)]
+        if near is None:
+            return pieces[0]
+        # compare in the unwrapped frame of ``near``
+        def shifted(p: Interval) -> Interval:
+            centre = (p.low + p.high) / 2
+            shift = near - wrap_angle(near - centre) - centre
+            return Interval(p.low + shift, p.high + shift)
+
+        pieces = [shifted(p) for p in pieces]
+        return min(pieces, key=lambda p: 0.0 if p.contains(near) else min(abs(near - p.low), abs(near - p.high)))
+
+    def branch_of(self, q: np.ndarray) -> int:
+        """e = +1 (left elbow) where θ3 ≥ 0, else −1."""
+        return 1 if q[2] >= 0 else -1
+
+
+def build() -> Robot:
+    """Load the planar 3R from its URDF; links as radius-0 capsules (segments)."""
+    model = pin.buildModelFromUrdf(str(URDF))
+    geometry = pin.GeometryModel()
+    y = np.array([0.0, 1.0, 0.0])
+    for i, (joint, length) in enumerate(zip(("theta1", "theta2", "theta3"), LINK_LENGTHS_M), start=1):
+        geometry.addGeometryObject(segment_capsule(f"link{i}", model, joint, np.zeros(3), length * y))
+    return Robot(
+        name="planar3r",
+        model=model,
+        collision_model=geometry,
+        task_frame="tip",
+        task_spaces=("xy",),
+        self_motion_joints={"xy": ("theta1",)},
+        manifolds={"xy": Planar3RManifold()},
+        planar=True,
+        draw_frames=("theta1", "theta2", "theta3", "tip"),
+        urdf_path=str(URDF),
+    )
