@@ -64,7 +64,7 @@ class DistanceModel:
     dmin_mode: str
     obstacle_names: tuple[str, ...]
 
-    def new_evaluator(self) -> "DistanceEvaluator":
+    def new_evaluator(self) -> DistanceEvaluator:
         return DistanceEvaluator(self)
 
 

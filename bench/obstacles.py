@@ -9,7 +9,6 @@ sides); point → ``coal.Sphere(0)``. Obstacles are fixed: parent joint 0 (the u
 from __future__ import annotations
 
 import coal
-import numpy as np
 import pinocchio as pin
 
 from bench.scene import ObstacleSpec

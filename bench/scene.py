@@ -181,13 +181,13 @@ class _Reader:
             raise self.fail(name, "expected an array of tables ([[...]])")
         return value
 
-    def sub(self, name: str, default: Any = ...) -> "_Reader":
+    def sub(self, name: str, default: Any = ...) -> _Reader:
         value = self.get(name, default)
         if not isinstance(value, dict):
             raise self.fail(name, "expected a table")
         return _Reader(self.path, value, f"{self.prefix}{name}.")
 
-    def item(self, name: str, index: int, table: dict) -> "_Reader":
+    def item(self, name: str, index: int, table: dict) -> _Reader:
         return _Reader(self.path, table, f"{self.prefix}{name}[{index}].")
 
 

@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from robots.base import Interval, ManifoldPoint, Robot, segment_capsule
-from robots.planar_geometry import clipped_acos, wrap_angle
+from robots.planar_geometry import wrap_angle
 
 URDF = Path(__file__).parent / "urdf" / "planar3r.urdf"
 LINK_LENGTHS_M = (0.1, 0.1, 0.1)
@@ -50,9 +50,18 @@ class Planar3RManifold:
         tol = 1e-12
         if a < abs(self.l2 - self.l3) - tol or a > self.l2 + self.l3 + tol or a < tol:
             return ManifoldPoint(None, False)
-        theta3 = e * (math.pi - clipped_acos((self.l2**2 + self.l3**2 - a**2) / (2 * self.l2 * self.l3)))
+        # The elbow angle β = π − arccos((l2² + l3² − a²)/(2 l2 l3)) and ∠WSE, written with
+        # atan2 so that they stay accurate near the stretched and folded ends:
+        # cos β = (a² − l2² − l3²)/(2 l2 l3), sin β = sqrt(((l2+l3)² − a²)(a² − (l2−l3)²))/(2 l2 l3),
+        # ∠WSE = atan2(l3 sin β, l2 + l3 cos β).
+        outer = max(0.0, (self.l2 + self.l3 - a) * (self.l2 + self.l3 + a))
+        inner = max(0.0, (a - abs(self.l2 - self.l3)) * (a + abs(self.l2 - self.l3)))
+        sin_beta = math.sqrt(outer * inner)
+        cos_beta = a**2 - self.l2**2 - self.l3**2
+        beta = math.atan2(sin_beta, cos_beta)
+        theta3 = e * beta
         os_to_sw = wrap_angle(clockwise_angle(swx, swy) - theta1)
-        angle_wse = clipped_acos((a**2 + self.l2**2 - self.l3**2) / (2 * a * self.l2))
+        angle_wse = math.atan2(self.l3 * sin_beta, 2 * self.l2 * self.l3 * self.l2 + self.l3 * cos_beta)
         theta2 = wrap_angle(os_to_sw - e * angle_wse)
         return ManifoldPoint(np.array([theta1, theta2, theta3]), True)
 

@@ -1,0 +1,104 @@
+import math
+
+import numpy as np
+import pytest
+
+from bench.problem import load_problem
+from tests.handcalc import central_difference, fk_3r_joints, fk_window_joints, point_segment_distance
+
+
+def random_configs(problem, n, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = problem.robot.q_lower, problem.robot.q_upper
+    lo, hi = np.maximum(lo, -math.pi), np.minimum(hi, math.pi)
+    return rng.uniform(lo, hi, size=(n, len(lo)))
+
+
+@pytest.mark.parametrize("scene", ["paper-s1", "paper-s2"])
+def test_dmin_is_centre_to_link_distance_on_3r(scene):
+    problem = load_problem(scene)
+    ev = problem.distances()
+    centre = problem.scene.obstacles[0].centre[:2]
+    radius = problem.scene.obstacles[0].radius
+    for q in random_configs(problem, 200, 3):
+        pts = fk_3r_joints(q)
+        expected = min(point_segment_distance(centre, pts[i], pts[i + 1]) for i in range(3))
+        assert ev.d_min(q) == pytest.approx(expected, abs=1e-12)
+        assert ev.clearance(q) == pytest.approx(expected - radius, abs=1e-12)
+
+
+def test_window_dmin_is_corners_to_links_we_and_ep():
+    problem = load_problem("window")
+    ev = problem.distances()
+    corners = [o.centre[:2] for o in problem.scene.obstacles if o.shape == "point"]
+    for q in random_configs(problem, 200, 4):
+        _, p, e, w = fk_window_joints(q)
+        expected = min(point_segment_distance(c, a, b) for c in corners for a, b in ((w, e), (e, p)))
+        assert ev.d_min(q) == pytest.approx(expected, abs=1e-12)
+
+
+def test_paper_s1_initial_dmin():
+    problem = load_problem("paper-s1")
+    ev = problem.distances()
+    pts = fk_3r_joints(problem.q0)
+    expected = min(point_segment_distance([0.085, 0.06], pts[i], pts[i + 1]) for i in range(3))
+    assert ev.d_min(problem.q0) == pytest.approx(expected, abs=1e-12)
+    assert expected * 1000 == pytest.approx(40.54, abs=0.01)
+
+
+def _smooth_configs(problem, n, seed, margin=1e-4, near_q0=None):
+    """Random configurations away from contact (gradients are defined there); with
+    ``near_q0`` = σ (rad), perturbations of q0 instead (close to the obstacles)."""
+    ev = problem.distances()
+    out = []
+    if near_q0:
+        rng = np.random.default_rng(seed)
+        candidates = problem.q0 + rng.normal(0.0, near_q0, size=(50 * n, problem.robot.nq))
+    else:
+        candidates = random_configs(problem, 50 * n, seed)
+    for q in candidates:
+        d = ev.raw_distances(q)
+        if np.all(d > margin):
+            out.append(q)
+        if len(out) == n:
+            break
+    return out
+
+
+@pytest.mark.parametrize("scene", ["paper-s2", "window", "panda-spheres"])
+def test_pair_gradients_match_central_differences(scene):
+    problem = load_problem(scene)
+    ev, fd_ev = problem.distances(), problem.distances()
+    for q in _smooth_configs(problem, 10, 7):
+        grads = ev.all_gradients(q)
+        for k in range(len(grads)):
+            fd = central_difference(lambda x, k=k: fd_ev.raw_distances(x)[k], q, h=1e-6)
+            np.testing.assert_allclose(grads[k], fd, atol=1e-6, err_msg=f"pair {k}")
+
+
+@pytest.mark.parametrize("scene", ["paper-s2", "window", "panda-spheres"])
+def test_criterion_gradient_matches_central_differences(scene):
+    problem = load_problem(scene)
+    ev, fd_ev = problem.distances(), problem.distances()
+    crit = problem.criterion
+    checked = 0
+    for q in _smooth_configs(problem, 40, 11, near_q0=0.15):
+        d, grad_d = ev.d_min_and_gradient(q)
+        crit_d = fd_ev.criterion_distances(q)
+        second = np.partition(crit_d, 1)[1] if len(crit_d) > 1 else np.inf
+        if d > crit.lam or second - d < 1e-4:  # inactive, or closest pair ambiguous
+            continue
+        grad_h = crit.gradient(d, grad_d)
+        fd = central_difference(lambda x: crit.value(fd_ev.d_min(x)), q, h=1e-7)
+        scale = max(1.0, np.abs(fd).max())
+        np.testing.assert_allclose(grad_h / scale, fd / scale, atol=1e-5)
+        checked += 1
+    assert checked >= 3
+
+
+def test_criterion_value_follows_eq5():
+    problem = load_problem("paper-s1")  # k_p = 1 per mm², λ = 45 mm
+    crit = problem.criterion
+    assert crit.value(0.040) == pytest.approx(25.0)
+    assert crit.value(0.046) == 0.0
+    assert crit.derivative(0.040) == pytest.approx(2 * (40 - 45) * 1000)  # per m
