@@ -1,0 +1,43 @@
+"""Run one method along a problem's path: the harness loop.
+
+The method gets the path samples at its own sampling period (or the scene's); the harness
+records the configuration after every step and the time spent inside ``step`` only
+(``time.perf_counter_ns``). It measures nothing else on the method's behalf.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from bench.method import Method
+from bench.path import PathSamples
+
+
+@dataclass
+class Trajectory:
+    """What a run produced: samples (times in s, target points in m), q at every sample
+    (q[0] = q0), and the wall time of each ``step`` call (s; 0 for the first sample)."""
+
+    samples: PathSamples
+    q: np.ndarray
+    step_seconds: np.ndarray
+
+
+def simulate(problem, method: Method) -> Trajectory:
+    """Reset ``method`` at q0 and step it through every sample after the first."""
+    samples = problem.samples_at(method.period)
+    q = np.array(problem.q0, dtype=float)
+    method.reset(problem, q.copy())
+    qs = [q.copy()]
+    times = [0.0]
+    for k in range(1, len(samples)):
+        target = problem.target(samples.points[k])
+        dt = float(samples.times[k] - samples.times[k - 1])
+        start = time.perf_counter_ns()
+        q = method.step(target, float(samples.times[k]), dt)
+        times.append((time.perf_counter_ns() - start) * 1e-9)
+        qs.append(np.array(q, dtype=float, copy=True))
+    return Trajectory(samples, np.array(qs), np.array(times))

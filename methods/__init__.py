@@ -1,0 +1,1 @@
+"""The built-in redundancy-resolution methods, each registered under ``redbench.methods``."""

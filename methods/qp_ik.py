@@ -1,0 +1,90 @@
+"""QP-based differential IK with joint limits and a velocity damper per obstacle pair.
+
+At each sample, with ``v = q̇`` (rad/s, m/s):
+
+``min_v ½‖J v − (ẋ + K e)‖² + ½ ε ‖v‖²``
+subject to
+``max(−v_max, (q_lo − q)/dt) ≤ v ≤ min(v_max, (q_hi − q)/dt)`` and, for every robot–obstacle
+pair with clearance ``d < d_i``, the damper ``(∂d/∂q) v ≥ −ξ (d − d_s)/(d_i − d_s)``, with
+ξ capped at ``(d_i − d_s)/dt`` so that the linearised step ``d + ḋ dt`` stays ≥ d_s;
+then ``q ← q + v dt``. ``ẋ`` comes from consecutive samples, ``e = x_k − x(q_k)``.
+
+As a QP: ``P = JᵀJ + εI``, ``c = −Jᵀ(ẋ + K e)``, ``G = −∂d/∂q``, ``h = ξ (d − d_s)/(d_i − d_s)``.
+Every pair keeps its row (inactive rows get ``h = 1e20``) so the problem's structure stays
+the same from step to step, and the previous solution warm-starts the solver.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import qpsolvers
+import scipy.sparse
+
+from bench.errors import MethodFailure, ParameterError
+from bench.method import Method, Param, Requirements
+from methods.common import task_difference, task_error
+from methods.gpm import PERIOD
+
+INACTIVE = 1e20
+TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "raise_error": False,
+                  "max_iter": 100000, "verbose": False}}
+
+
+class QPIK(Method):
+    name = "qp"
+    summary = "QP differential IK (qpsolvers): limits and velocity dampers from coal distances"
+    requires = Requirements(dependencies=("qpsolvers",))
+    params = (
+        Param("solver", str, "osqp", "", "any qpsolvers solver installed here"),
+        Param("feedback", float, 5.0, "1/s", "gain K on the task error (keep K·dt ≤ 1)", low=0.0),
+        Param("regularization", float, 1e-6, "", "ε, the damping of ‖q̇‖²", low=0.0),
+        Param("d_influence", float, 0.02, "m", "d_i: the damper acts below this clearance", low=0.0),
+        Param("d_safety", float, 0.0002, "m", "d_s: clearance the damper keeps", low=0.0),
+        Param("xi", float, 0.5, "m/s", "ξ: damper speed gain", low=0.0),
+        PERIOD,
+    )
+
+    def __init__(self, **params):
+        super().__init__(**params)
+        if self.p["solver"] not in qpsolvers.available_solvers:
+            raise ParameterError(f"method 'qp': parameter 'solver' = {self.p['solver']!r} is not installed; "
+                                 f"available: {', '.join(sorted(qpsolvers.available_solvers))}")
+        if self.p["d_safety"] >= self.p["d_influence"]:
+            raise ParameterError("method 'qp': parameter 'd_safety' must be below 'd_influence'")
+
+    def reset(self, problem, q0: np.ndarray) -> None:
+        self.problem = problem
+        self.robot = problem.robot
+        self.evaluator = problem.distances()
+        self.data = self.robot.model.createData()
+        self.q = np.array(q0, dtype=float)
+        self.previous_target = problem.target(problem.path.start)
+        n = self.robot.nq
+        self.eye = np.eye(n)
+        self.v_max = self.robot.v_max
+        self.warm = np.zeros(n)
+        self.settings = TIGHT.get(self.p["solver"], {})
+
+    def step(self, target, t: float, dt: float) -> np.ndarray:
+        p, q = self.p, self.q
+        J = self.robot.task_jacobian(q, self.problem.task_space, self.data)
+        xdot = task_difference(self.problem, self.previous_target, target) / dt
+        xdot = xdot + p["feedback"] * task_error(self.problem, q, self.previous_target, self.data)
+        P = J.T @ J + p["regularization"] * self.eye
+        c = -J.T @ xdot
+        d = self.evaluator.raw_distances(q)
+        G = -self.evaluator.all_gradients(q)
+        span = p["d_influence"] - p["d_safety"]
+        xi = min(p["xi"], span / dt)  # so the linearised step never crosses d_s
+        h = np.where(d < p["d_influence"], xi * (d - p["d_safety"]) / span, INACTIVE)
+        lb = np.maximum(-self.v_max, (self.robot.q_lower - q) / dt)
+        ub = np.minimum(self.v_max, (self.robot.q_upper - q) / dt)
+        if self.p["solver"] == "osqp":  # OSQP takes sparse matrices
+            P, G = scipy.sparse.csc_matrix(P), scipy.sparse.csc_matrix(G)
+        v = qpsolvers.solve_qp(P, c, G, h, lb=lb, ub=ub, solver=p["solver"], initvals=self.warm, **self.settings)
+        if v is None or not np.all(np.isfinite(v)):
+            raise MethodFailure(f"QP ({p['solver']}) found no solution at t = {t:.4g} s")
+        self.warm = v
+        self.q = np.minimum(np.maximum(q + v * dt, self.robot.q_lower), self.robot.q_upper)
+        self.previous_target = target
+        return self.q.copy()

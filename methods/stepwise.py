@@ -1,0 +1,111 @@
+"""The stepwise self-motion method (paper §2, Fig. 1).
+
+At each sample:
+
+1. lock θs and move the other joints so the end point hits the sample exactly:
+   ``q = G(target, θs)`` (the analytic manifold on the branch of q0, or the numeric one);
+2. move θs along the self-motion manifold to lower H_v:
+   Eq. 2 (r = 1): ``θs ← θs − k H_v ∇H_v / |∇H_v|``; Eq. 3 (r > 1):
+   ``θs ← θs − k H_v sgn(dH_v/dθs)`` per component; no change where the gradient is 0;
+   then ``q = G(target, θs)``.
+
+``dH_v/dθs = Tᵀ ∇H_v`` with T = dG/dθs the manifold's tangent (J's null space):
+``J_o dq_o + J_s dθs = 0`` gives ``dq_o/dθs = −J_o⁻¹ J_s``; no finite differences.
+A step that would leave the feasible set is shortened (clipped to the analytic interval,
+then halved), never turned into NaN; the branch is that of q0 throughout.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bench.errors import MethodFailure
+from bench.method import Method, Param
+from methods.common import criterion_gradient
+from methods.manifold_numeric import NumericManifold
+
+INTERVAL_MARGIN = 1e-12
+MAX_HALVINGS = 30
+
+
+class StepwiseSelfMotion(Method):
+    name = "stepwise"
+    summary = "stepwise self-motion manifold (paper §2): exact tracking, then θs descends H_v"
+    params = (
+        Param("k", float, 0.003, "rad (or m) per unit of H", "scale factor of Eq. 2/3", low=0.0),
+        Param("rule", str, "auto", "", "update rule: eq2, eq3, or auto (eq2 if r = 1 else eq3)",
+              choices=("auto", "eq2", "eq3")),
+        Param("manifold", str, "auto", "", "analytic, numeric, or auto (analytic where the robot has one)",
+              choices=("auto", "analytic", "numeric")),
+    )
+
+    def reset(self, problem, q0: np.ndarray) -> None:
+        self.problem = problem
+        self.robot = problem.robot
+        self.evaluator = problem.distances()
+        self.data = self.robot.model.createData()
+        self.s = list(self.robot.self_motion_indices(problem.task_space))
+        self.o = [i for i in range(self.robot.nq) if i not in self.s]
+        analytic = self.robot.manifold(problem.task_space)
+        if self.p["manifold"] == "analytic" and analytic is None:
+            raise MethodFailure(f"robot {self.robot.name!r} has no analytic manifold")
+        self.analytic = analytic if self.p["manifold"] != "numeric" else None
+        self.numeric = None if self.analytic else NumericManifold(problem)
+        self.branch = self.analytic.branch_of(q0) if self.analytic else None
+        rule = self.p["rule"]
+        self.rule = ("eq2" if len(self.s) == 1 else "eq3") if rule == "auto" else rule
+        self.q = np.array(q0, dtype=float)
+
+    # --- the manifold ------------------------------------------------------------------
+    def _on_manifold(self, target, theta_s: np.ndarray):
+        if self.analytic is not None:
+            return self.analytic.configuration(target, theta_s, self.branch).q
+        return self.numeric.configuration(target, theta_s, self.q).q
+
+    def _feasible_theta(self, target, theta_s: np.ndarray, fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """θs moved as little as needed to be feasible: clip into the analytic interval, then
+        halve the step from ``fallback`` (the last feasible θs)."""
+        theta = np.array(theta_s, dtype=float)
+        if self.analytic is not None and len(self.s) == 1:
+            interval = self.analytic.feasible_interval(target, near=float(fallback[0]))
+            if interval is None:
+                raise MethodFailure("target out of reach: the self-motion manifold is empty")
+            theta[0] = min(max(theta[0], interval.low + INTERVAL_MARGIN), interval.high - INTERVAL_MARGIN)
+        for _ in range(MAX_HALVINGS):
+            q = self._on_manifold(target, theta)
+            if q is not None:
+                return theta, q
+            theta = fallback + 0.5 * (theta - fallback)
+        q = self._on_manifold(target, fallback)
+        if q is None:
+            raise MethodFailure("no feasible configuration on the self-motion manifold for this sample")
+        return np.array(fallback, dtype=float), q
+
+    def self_motion_derivative(self, q: np.ndarray, grad_h: np.ndarray) -> np.ndarray:
+        """``dH_v/dθs = Tᵀ ∇H_v``, T = dG/dθs from ``J_o dq_o/dθs = −J_s``."""
+        J = self.robot.task_jacobian(q, self.problem.task_space, self.data)
+        J_o, J_s = J[:, self.o], J[:, self.s]
+        try:
+            dq_o = -np.linalg.solve(J_o, J_s)
+        except np.linalg.LinAlgError:
+            return np.zeros(len(self.s))  # singular sub-problem: no tangent, no update
+        if not np.all(np.isfinite(dq_o)) or np.linalg.cond(J_o) > 1e10:
+            return np.zeros(len(self.s))
+        return grad_h[self.s] + dq_o.T @ grad_h[self.o]
+
+    # --- one sample -----------------------------------------------------------------------
+    def step(self, target, t: float, dt: float) -> np.ndarray:
+        theta_s = self.q[self.s].copy()
+        # 1) θs locked: track the sample exactly with the other joints
+        theta_s, q = self._feasible_theta(target, theta_s, theta_s)
+        self.q = q
+        # 2) self-motion: move θs along the manifold to lower H_v
+        h, grad_h = criterion_gradient(self.problem, self.evaluator, q)
+        dh = self.self_motion_derivative(q, grad_h)
+        norm = np.linalg.norm(dh)
+        if h > 0.0 and norm > 0.0:
+            direction = dh / norm if self.rule == "eq2" else np.sign(dh)
+            proposal = theta_s - self.p["k"] * h * direction
+            _, q = self._feasible_theta(target, proposal, theta_s)
+        self.q = q
+        return q.copy()
