@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from bench.errors import MethodFailure
+from bench.method import Method
 
 
 def right_pseudo_inverse(J: np.ndarray) -> np.ndarray:
@@ -48,3 +49,16 @@ def criterion_gradient(problem, evaluator, q: np.ndarray) -> tuple[float, np.nda
     """``(H_v, ∇H_v)`` at q (Eq. 5 with the closest criterion pair's gradient)."""
     d, grad_d = evaluator.d_min_and_gradient(q)
     return problem.criterion.value(d), problem.criterion.gradient(d, grad_d)
+
+
+class VelocityMethod(Method):
+    """Base of the velocity-level methods: keeps q, the previous target (for
+    ``ẋ = (x_{k+1} − x_k)/dt``), a private distance evaluator and Pinocchio data."""
+
+    def reset(self, problem, q0: np.ndarray) -> None:
+        self.problem = problem
+        self.robot = problem.robot
+        self.evaluator = problem.distances()
+        self.data = self.robot.model.createData()
+        self.q = np.array(q0, dtype=float)
+        self.previous_target = problem.target(problem.path.start)

@@ -8,8 +8,8 @@ consecutive path samples.
   ``e = x_k − x(q_k)``. K = 0 is the paper's open loop (error accumulates); K > 0 is CLIK
   (keep K·dt ≤ 1). k < 0 descends H_v.
 * ``gpm-adaptive`` (WU, Eq. 1): ``k = ψ ‖J⁺ẋ‖ / ‖N∇H_v‖``, ψ in [−1, −0.2], so the
-  null-space speed is |ψ| times the task speed. Where ``‖N∇H_v‖ ≤ 1e-12 ‖∇H_v‖`` (or
-  ∇H_v = 0) the term is dropped (k = 0); where ẋ = 0, k = 0.
+  null-space speed is |ψ| times the task speed. Where ``‖N∇H_v‖ ≤ 1e-12`` (per rad; this
+  includes ∇H_v = 0, d_min > λ) the term is dropped (k = 0); where ẋ = 0, k = 0.
 * ``gpm-improved`` (Ref. 4): one adaptive-k GPM step, then Newton corrections
   ``q ← q + J⁺ e`` with the pose error e fed back, until ``‖e‖ ≤ tol`` (0.1 mm by default);
   reaching the iteration cap is a failure.
@@ -20,8 +20,9 @@ from __future__ import annotations
 import numpy as np
 
 from bench.errors import MethodFailure
-from bench.method import Method, Param
+from bench.method import Param
 from methods.common import (
+    VelocityMethod,
     clip_to_limits,
     criterion_gradient,
     null_projector,
@@ -36,14 +37,9 @@ PERIOD = Param("period", float, None, "s", "sampling period (None: the scene's s
                optional=True)
 
 
-class _GPMBase(Method):
+class _GPMBase(VelocityMethod):
     def reset(self, problem, q0: np.ndarray) -> None:
-        self.problem = problem
-        self.robot = problem.robot
-        self.evaluator = problem.distances()
-        self.data = self.robot.model.createData()
-        self.q = np.array(q0, dtype=float)
-        self.previous_target = problem.target(problem.path.start)
+        super().reset(problem, q0)
         self.last_null_term = np.zeros(self.robot.nq)
         self.last_task_term = np.zeros(self.robot.nq)
 
@@ -65,6 +61,9 @@ class _GPMBase(Method):
         self.last_null_term = k * projected
         return task_term + self.last_null_term
 
+    def step(self, target, t: float, dt: float) -> np.ndarray:
+        return self.advance(target, dt, self.p["feedback"]).copy()
+
     def advance(self, target, dt: float, feedback: float = 0.0) -> np.ndarray:
         qdot = self.gpm_velocity(target, dt, feedback)
         self.q = clip_to_limits(self.robot, self.q + qdot * dt)
@@ -85,9 +84,6 @@ class ClassicGPM(_GPMBase):
     def null_gain(self, task_term, projected) -> float:
         return self.p["k"]
 
-    def step(self, target, t: float, dt: float) -> np.ndarray:
-        return self.advance(target, dt, self.p["feedback"]).copy()
-
 
 class AdaptiveGPM(_GPMBase):
     name = "gpm-adaptive"
@@ -101,12 +97,9 @@ class AdaptiveGPM(_GPMBase):
     def null_gain(self, task_term: np.ndarray, projected: np.ndarray) -> float:
         """Eq. 1: ``k = ψ ‖J⁺ẋ‖ / ‖N∇H‖``; 0 where ``‖N∇H‖`` vanishes (see module doc)."""
         norm = float(np.linalg.norm(projected))
-        if norm == 0.0 or norm <= NULL_EPS * max(1.0, float(np.linalg.norm(task_term))):
+        if norm <= NULL_EPS:
             return 0.0
         return self.p["psi"] * float(np.linalg.norm(task_term)) / norm
-
-    def step(self, target, t: float, dt: float) -> np.ndarray:
-        return self.advance(target, dt, self.p["feedback"]).copy()
 
 
 class ImprovedGPM(AdaptiveGPM):

@@ -21,8 +21,8 @@ import qpsolvers
 import scipy.sparse
 
 from bench.errors import MethodFailure, ParameterError
-from bench.method import Method, Param, Requirements
-from methods.common import task_difference, task_error
+from bench.method import Param, Requirements
+from methods.common import VelocityMethod, task_difference, task_error
 from methods.gpm import PERIOD
 
 INACTIVE = 1e20
@@ -30,7 +30,7 @@ TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "raise_
                   "max_iter": 100000, "verbose": False}}
 
 
-class QPIK(Method):
+class QPIK(VelocityMethod):
     name = "qp"
     summary = "QP differential IK (qpsolvers): limits and velocity dampers from coal distances"
     requires = Requirements(dependencies=("qpsolvers",))
@@ -53,12 +53,7 @@ class QPIK(Method):
             raise ParameterError("method 'qp': parameter 'd_safety' must be below 'd_influence'")
 
     def reset(self, problem, q0: np.ndarray) -> None:
-        self.problem = problem
-        self.robot = problem.robot
-        self.evaluator = problem.distances()
-        self.data = self.robot.model.createData()
-        self.q = np.array(q0, dtype=float)
-        self.previous_target = problem.target(problem.path.start)
+        super().reset(problem, q0)
         n = self.robot.nq
         self.eye = np.eye(n)
         self.v_max = self.robot.v_max
