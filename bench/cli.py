@@ -33,6 +33,13 @@ def _cmd_show(args: argparse.Namespace) -> int:
 def _cmd_list(args: argparse.Namespace) -> int:
     if args.what == "scenes":
         return _cmd_scenes(args)
+    if args.what == "matrices":
+        from bench.matrix import load_matrix, matrix_names
+
+        for name in matrix_names():
+            matrix = load_matrix(name)
+            print(f"{name:<12} {len(matrix.cells):>5} cells  {matrix.description}")
+        return 0
     from bench.registry import discover, load_plugin_file
 
     methods, unavailable = discover()
@@ -49,18 +56,60 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from bench.export import cells_frame, summary_table
+    from bench.matrix import load_matrix
+    from bench.runner import run_matrix
+
+    matrix = load_matrix(args.matrix, only=args.only)
+    out = Path(args.out) if args.out else Path("results") / matrix.name
+    print(f"matrix {matrix.name}: {len(matrix.cells)} cells -> {out}/results.sqlite", file=sys.stderr)
+    summary = run_matrix(matrix, out, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+                         rerun=args.rerun, timeout=args.timeout)
+    print(f"ran {summary.ran} cells ({summary.skipped_stored} already stored), {summary.failures} not ok"
+          f"{'; interrupted: every finished cell is stored' if summary.interrupted else ''}", file=sys.stderr)
+    print(summary_table(cells_frame(out)))
+    return 130 if summary.interrupted else 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from bench.export import export
+
+    if not args.csv and not args.parquet:
+        raise RedbenchError("export: give --csv FILE and/or --parquet FILE")
+    frame = export(args.dir, args.csv, args.parquet, all_runs=args.all)
+    print(f"{len(frame)} cells written to {', '.join(str(p) for p in (args.csv, args.parquet) if p)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="redbench", description="Benchmark redundancy-resolution methods.")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("scenes", help="list the scenes").set_defaults(func=_cmd_scenes)
     lister = sub.add_parser("list", help="list methods (with parameters) or scenes")
-    lister.add_argument("what", choices=("methods", "scenes"))
+    lister.add_argument("what", choices=("methods", "scenes", "matrices"))
     lister.add_argument("--plugin", action="append", metavar="FILE.py", help="also load methods from this file")
     lister.set_defaults(func=_cmd_list)
     show = sub.add_parser("show", help="describe a scene (robot, q0, obstacles, path, d_min)")
     show.add_argument("scene", help="scene name or path to a scene TOML file")
     show.add_argument("--plot", metavar="FILE.png", help="draw the robot at q0, the obstacles and the path")
     show.set_defaults(func=_cmd_show)
+    run = sub.add_parser("run", help="run a benchmark matrix into a results store")
+    run.add_argument("matrix", help="matrix name (bench/matrices/) or path to a matrix TOML file")
+    run.add_argument("--out", metavar="DIR", help="results directory (default results/<matrix name>/)")
+    run.add_argument("--workers", type=int, default=1, help="worker processes (default 1: in this process)")
+    run.add_argument("--executor", choices=("local", "dask"), default="local")
+    run.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster)")
+    run.add_argument("--only", metavar="PATTERN", help="run only cells whose id matches (glob or substring)")
+    run.add_argument("--rerun", choices=("failed", "all"), help="rerun stored cells: the non-ok ones, or all")
+    run.add_argument("--timeout", type=float, metavar="SECONDS", help="time limit per cell")
+    run.set_defaults(func=_cmd_run)
+    exp = sub.add_parser("export", help="write one row per cell to CSV and/or Parquet")
+    exp.add_argument("dir", help="results directory")
+    exp.add_argument("--csv", metavar="FILE")
+    exp.add_argument("--parquet", metavar="FILE")
+    exp.add_argument("--all", action="store_true", help="every stored cell, not only the latest run's matrix")
+    exp.set_defaults(func=_cmd_export)
     return parser
 
 

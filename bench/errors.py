@@ -32,8 +32,9 @@ class UnknownNameError(RedbenchError, KeyError):
         return str(self.args[0])
 
 
-class SceneFileError(RedbenchError):
-    """A scene file that cannot be read, or a key in it that is missing or malformed.
+class InputFileError(RedbenchError):
+    """An input file (scene or matrix) that cannot be read, or a key in it that is missing
+    or malformed.
 
     Attributes:
         path: the file.
@@ -45,6 +46,14 @@ class SceneFileError(RedbenchError):
         self.key = key
         where = f"{self.path}: key {key!r}" if key else self.path
         super().__init__(f"{where}: {problem}")
+
+
+class SceneFileError(InputFileError):
+    """A scene file that cannot be read, or a key in it that is missing or malformed."""
+
+
+class MatrixFileError(InputFileError):
+    """A matrix file that cannot be read, or a key in it that is missing or malformed."""
 
 
 class InfeasibleProblemError(RedbenchError):

@@ -26,7 +26,7 @@ from methods.common import VelocityMethod, task_difference, task_error
 from methods.gpm import PERIOD
 
 INACTIVE = 1e20
-TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "raise_error": False,
+TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "raise_error": False,
                   "max_iter": 100000, "verbose": False}}
 
 

@@ -1,0 +1,109 @@
+"""Run one matrix cell: the function every executor calls (picklable inputs and outputs).
+
+The cell's method runs once (the warm-up, whose configurations are the result), then
+``timing_repeats`` more times; every repeat must give the same configurations (else the cell
+fails as non-deterministic), and the step times stored are the per-step medians over the
+timed repeats (the warm-up's if there are none). The harness then computes, at every sample,
+the FK end point, d_min, clearance, H_v and contacts with its own Pinocchio and coal data.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass
+
+import numpy as np
+
+from bench.errors import MethodFailure, RedbenchError
+from bench.matrix import Cell
+from bench.metrics import Series, compute_metrics
+
+
+class CellTimeout(RedbenchError):
+    """A cell ran past its time limit."""
+
+
+@dataclass
+class CellResult:
+    """What a finished cell stores: status is ok, failed, timeout, skipped or crashed."""
+
+    key: str
+    status: str
+    message: str
+    metrics: dict | None
+    series: Series | None
+    wall_s: float
+
+
+def _simulate_with_deadline(problem, method, deadline: float | None):
+    from bench.simulate import simulate
+
+    if deadline is None:
+        return simulate(problem, method)
+    original = method.step
+
+    def guarded(target, t, dt):
+        if time.monotonic() > deadline:
+            raise CellTimeout(f"cell exceeded its time limit at t = {t:.4g} s")
+        return original(target, t, dt)
+
+    method.step = guarded
+    return simulate(problem, method)
+
+
+def harness_series(problem, trajectory, step_s: np.ndarray) -> Series:
+    """The harness's measurements at every sample (same FK and distances for every method)."""
+    ev = problem.distances()
+    data = problem.robot.model.createData()
+    end, dmin, clear, h, contacts = [], [], [], [], []
+    for q in trajectory.q:
+        end.append(problem.robot.task_point(q, data))
+        raw = ev.raw_distances(q)
+        d = ev.d_min(q)
+        dmin.append(d)
+        clear.append(raw.min())
+        h.append(problem.criterion.value(d))
+        contacts.append(int(np.count_nonzero(raw <= 0.0)))
+    return Series(t=trajectory.samples.times.copy(), q=trajectory.q.copy(), target=trajectory.samples.points.copy(),
+                  end_point=np.array(end), d_min=np.array(dmin), clearance=np.array(clear), h=np.array(h),
+                  contacts=np.array(contacts), step_s=step_s)
+
+
+def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
+    """Run one cell to a :class:`CellResult`; never raises for a method's failure."""
+    from bench.problem import load_problem
+    from bench.registry import load_plugin_file, make_method
+
+    start = time.monotonic()
+    deadline = start + timeout if timeout else None
+    wall = lambda: time.monotonic() - start  # noqa: E731
+    try:
+        plugins = {}
+        for plugin in cell.plugins:
+            plugins.update(load_plugin_file(plugin))
+        problem = load_problem(cell.scene_path)
+        make = lambda: make_method(cell.method, problem, plugins=plugins, **cell.params)  # noqa: E731
+        method = make()
+        reason = type(method).cannot_run(problem)
+        if reason:
+            return CellResult(cell.key, "skipped", reason, None, None, wall())
+        trajectory = _simulate_with_deadline(problem, method, deadline)
+        timed = []
+        for _ in range(cell.timing_repeats):
+            again = _simulate_with_deadline(problem, make(), deadline)
+            if not np.array_equal(again.q, trajectory.q):
+                return CellResult(cell.key, "failed", "non-deterministic: a timing repeat gave other configurations",
+                                  None, None, wall())
+            timed.append(again.step_seconds)
+        step_s = np.median(np.array(timed), axis=0) if timed else trajectory.step_seconds
+        series = harness_series(problem, trajectory, step_s)
+        return CellResult(cell.key, "ok", "", compute_metrics(series), series, wall())
+    except CellTimeout as exc:
+        return CellResult(cell.key, "timeout", f"{exc} (limit {timeout:g} s)", None, None, wall())
+    except (MethodFailure, RedbenchError, ValueError, np.linalg.LinAlgError) as exc:
+        return CellResult(cell.key, "failed", f"{type(exc).__name__}: {exc}", None, None, wall())
+    except Exception as exc:  # a bug in a method: a crashed cell, never a crashed run
+        last = traceback.format_exc().strip().splitlines()[-3:]
+        return CellResult(cell.key, "crashed", f"{type(exc).__name__}: {exc} | {' / '.join(last)}", None, None,
+                          wall())

@@ -1,0 +1,59 @@
+"""Export a store to one row per cell (CSV or Parquet), sorted so that exports diff cleanly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from bench.errors import RedbenchError
+from bench.metrics import METRIC_COLUMNS
+from bench.store import Store
+
+ID_COLUMNS = ("scene", "method", "params", "repeat", "status", "message")
+
+
+def cells_frame(directory: str | Path, all_runs: bool = False) -> pd.DataFrame:
+    """The cells of the store's latest run's matrix (or every stored cell), one row each."""
+    path = Path(directory) / "results.sqlite"
+    if not path.is_file():
+        raise RedbenchError(f"no results store at {path}")
+    store = Store(directory)
+    try:
+        latest = store.latest_run()
+        rows = store.cells(None if all_runs or latest is None else latest["id"])
+    finally:
+        store.close()
+    records = [{**{c: r[c] for c in ID_COLUMNS}, **{m: r["metrics"].get(m) for m in METRIC_COLUMNS}} for r in rows]
+    frame = pd.DataFrame.from_records(records, columns=[*ID_COLUMNS, *METRIC_COLUMNS])
+    return frame.sort_values(["scene", "method", "params", "repeat"], kind="stable").reset_index(drop=True)
+
+
+def export(directory: str | Path, csv: str | Path | None = None, parquet: str | Path | None = None,
+           all_runs: bool = False) -> pd.DataFrame:
+    frame = cells_frame(directory, all_runs)
+    if csv:
+        frame.to_csv(csv, index=False, float_format="%.9g")
+    if parquet:
+        frame.to_parquet(parquet, index=False)
+    return frame
+
+
+def summary_table(frame: pd.DataFrame) -> str:
+    """A terminal table per scene: median over repeats of the main metrics, failures by status."""
+    lines = []
+    for scene, group in frame.groupby("scene", sort=True):
+        lines.append(f"\n{scene}")
+        lines.append(f"  {'method':<34} {'status':<8} {'max err mm':>11} {'min clear mm':>13} {'vel fluct':>10} "
+                     f"{'median step us':>15}")
+        for (method, params), cells in group.groupby(["method", "params"], sort=True):
+            label = method + ("" if params == "{}" else " " + params)
+            ok = cells[cells.status == "ok"]
+            if ok.empty:
+                lines.append(f"  {label[:34]:<34} {cells.status.iloc[0]:<8} {cells.message.iloc[0][:70]}")
+                continue
+            med = ok[list(METRIC_COLUMNS)].median(numeric_only=True)
+            lines.append(f"  {label[:34]:<34} {'ok':<8} {med.max_tracking_error_m * 1e3:>11.3g} "
+                         f"{med.min_clearance_m * 1e3:>13.4g} {med.velocity_fluctuation:>10.3g} "
+                         f"{med.median_step_s * 1e6:>15.1f}")
+    return "\n".join(lines)

@@ -1,0 +1,117 @@
+"""The results store: SQLite (standard library) at ``DIR/results.sqlite``.
+
+Tables: ``runs`` (one per ``redbench run``: matrix, start time, environment as JSON),
+``cells`` (one row per finished cell: key, scene, method, parameters, repeat, status, message,
+metrics as JSON, the run it belongs to) and ``series`` (per cell and sample: time, q, target,
+end point, d_min, clearance, H_v, contacts, step time). A finished cell is written in one
+transaction, so a killed run loses at most the cells in flight.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bench.cell import CellResult
+from bench.matrix import Cell, canonical_params
+from bench.metrics import Series
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS runs (
+    id INTEGER PRIMARY KEY AUTOINCREMENT, matrix TEXT, matrix_path TEXT, started REAL,
+    code_version TEXT, environment TEXT);
+CREATE TABLE IF NOT EXISTS cells (
+    key TEXT PRIMARY KEY, run_id INTEGER, scene TEXT, method TEXT, params TEXT, repeat INTEGER,
+    status TEXT, message TEXT, metrics TEXT, wall_s REAL, finished REAL, code_version TEXT);
+CREATE TABLE IF NOT EXISTS series (
+    key TEXT, step INTEGER, t REAL, q TEXT, target TEXT, end_point TEXT, d_min REAL, clearance REAL,
+    h REAL, contacts INTEGER, step_s REAL, PRIMARY KEY (key, step));
+CREATE TABLE IF NOT EXISTS run_cells (run_id INTEGER, key TEXT, PRIMARY KEY (run_id, key));
+"""
+STATUSES = ("ok", "failed", "timeout", "skipped", "crashed")
+
+
+class Store:
+    """A results store in ``directory`` (created if missing)."""
+
+    def __init__(self, directory: str | Path):
+        self.directory = Path(directory)
+        self.directory.mkdir(parents=True, exist_ok=True)
+        self.path = self.directory / "results.sqlite"
+        self.conn = sqlite3.connect(self.path, timeout=60)
+        self.conn.execute("PRAGMA journal_mode=WAL")
+        self.conn.execute("PRAGMA synchronous=FULL")
+        self.conn.executescript(SCHEMA)
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def start_run(self, matrix, environment: dict, cells: tuple[Cell, ...]) -> int:
+        with self.conn:
+            cur = self.conn.execute(
+                "INSERT INTO runs (matrix, matrix_path, started, code_version, environment) VALUES (?, ?, ?, ?, ?)",
+                (matrix.name, str(matrix.path), time.time(), environment["code_version"], json.dumps(environment)))
+            run_id = cur.lastrowid
+            self.conn.executemany("INSERT OR IGNORE INTO run_cells (run_id, key) VALUES (?, ?)",
+                                  [(run_id, c.key) for c in cells])
+        return run_id
+
+    def finished_statuses(self) -> dict[str, str]:
+        return dict(self.conn.execute("SELECT key, status FROM cells"))
+
+    def write(self, run_id: int, cell: Cell, result: CellResult, code_version: str) -> None:
+        """Store one finished cell (replacing an earlier row of the same key) in one transaction."""
+        with self.conn:
+            self.conn.execute("DELETE FROM series WHERE key = ?", (cell.key,))
+            self.conn.execute(
+                "INSERT OR REPLACE INTO cells VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (cell.key, run_id, cell.scene, cell.method, canonical_params(cell.params), cell.repeat, result.status,
+                 result.message, json.dumps(result.metrics) if result.metrics else None, result.wall_s, time.time(),
+                 code_version))
+            if result.series is not None:
+                s = result.series
+                self.conn.executemany(
+                    "INSERT INTO series VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    [(cell.key, k, float(s.t[k]), json.dumps(s.q[k].tolist()), json.dumps(s.target[k].tolist()),
+                      json.dumps(s.end_point[k].tolist()), float(s.d_min[k]), float(s.clearance[k]), float(s.h[k]),
+                      int(s.contacts[k]), float(s.step_s[k])) for k in range(len(s.t))])
+
+    def latest_run(self) -> dict | None:
+        row = self.conn.execute("SELECT id, matrix, started, code_version, environment FROM runs "
+                                "ORDER BY id DESC LIMIT 1").fetchone()
+        if row is None:
+            return None
+        return {"id": row[0], "matrix": row[1], "started": row[2], "code_version": row[3],
+                "environment": json.loads(row[4])}
+
+    def cells(self, run_id: int | None = None) -> list[dict]:
+        """Cell rows (of the matrix of run ``run_id``, or all), sorted by scene, method, params, repeat."""
+        query = "SELECT key, scene, method, params, repeat, status, message, metrics, wall_s FROM cells"
+        args: tuple = ()
+        if run_id is not None:
+            query += " WHERE key IN (SELECT key FROM run_cells WHERE run_id = ?)"
+            args = (run_id,)
+        rows = []
+        for key, scene, method, params, repeat, status, message, metrics, wall_s in self.conn.execute(query, args):
+            rows.append({"key": key, "scene": scene, "method": method, "params": params, "repeat": repeat,
+                         "status": status, "message": message or "", "metrics": json.loads(metrics) if metrics else {},
+                         "wall_s": wall_s})
+        return sorted(rows, key=lambda r: (r["scene"], r["method"], r["params"], r["repeat"]))
+
+    def series(self, key: str) -> Series | None:
+        rows = self.conn.execute("SELECT t, q, target, end_point, d_min, clearance, h, contacts, step_s FROM series "
+                                 "WHERE key = ? ORDER BY step", (key,)).fetchall()
+        if not rows:
+            return None
+        cols = list(zip(*rows))
+        arr = lambda i: np.array([json.loads(v) for v in cols[i]])  # noqa: E731
+        return Series(t=np.array(cols[0]), q=arr(1), target=arr(2), end_point=arr(3), d_min=np.array(cols[4]),
+                      clearance=np.array(cols[5]), h=np.array(cols[6]), contacts=np.array(cols[7]),
+                      step_s=np.array(cols[8]))
+
+    def integrity(self) -> str:
+        return self.conn.execute("PRAGMA integrity_check").fetchone()[0]

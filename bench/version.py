@@ -1,0 +1,79 @@
+"""The code version that keys results, and the environment stored with every run."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import subprocess
+from functools import cache
+from importlib import metadata
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CODE_DIRS = ("bench", "methods", "robots")
+CODE_SUFFIXES = (".py", ".urdf")
+LIBRARIES = ("redbench", "pin", "coal", "example-robot-data", "numpy", "scipy", "pandas", "qpsolvers", "osqp",
+             "daqp", "quadprog", "dask", "distributed")
+
+
+@cache
+def code_version() -> str:
+    """sha256 (first 16 hex digits) of the suite's source (``*.py``, ``*.urdf`` under bench/,
+    methods/, robots/): a change of code gives new cell keys, so stale results never mix."""
+    digest = hashlib.sha256()
+    for directory in CODE_DIRS:
+        for path in sorted((ROOT / directory).rglob("*")):
+            if path.suffix in CODE_SUFFIXES and "__pycache__" not in path.parts:
+                digest.update(str(path.relative_to(ROOT)).encode())
+                digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _git(*args: str) -> str | None:
+    try:
+        out = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() if out.returncode == 0 else None
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def blas_threads() -> list[dict]:
+    """BLAS/OpenMP thread pools as threadpoolctl sees them."""
+    try:
+        from threadpoolctl import threadpool_info
+    except ImportError:
+        return []
+    return [{k: info.get(k) for k in ("internal_api", "num_threads", "version")} for info in threadpool_info()]
+
+
+def environment() -> dict:
+    """CPU, Python and library versions, BLAS threads, git commit and dirty flag, code version."""
+    versions = {}
+    for lib in LIBRARIES:
+        try:
+            versions[lib] = metadata.version(lib)
+        except metadata.PackageNotFoundError:
+            versions[lib] = None
+    status = _git("status", "--porcelain")
+    return {
+        "cpu": cpu_model(),
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "libraries": versions,
+        "blas": blas_threads(),
+        "git_commit": _git("rev-parse", "HEAD"),
+        "git_dirty": bool(status) if status is not None else None,
+        "code_version": code_version(),
+    }
