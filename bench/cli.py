@@ -82,6 +82,24 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from bench.report import build_report
+
+    md, html = build_report(args.dir)
+    print(f"wrote {md} and {html}")
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from bench.compare import compare, describe
+
+    result = compare(args.a, args.b, threshold=args.threshold, timing=args.timing)
+    print(describe(result, args.threshold))
+    if args.csv:
+        result.changes.to_csv(args.csv, index=False, float_format="%.9g")
+    return 1 if args.fail_on_regression and len(result.regressions) else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="redbench", description="Benchmark redundancy-resolution methods.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -110,6 +128,17 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--parquet", metavar="FILE")
     exp.add_argument("--all", action="store_true", help="every stored cell, not only the latest run's matrix")
     exp.set_defaults(func=_cmd_export)
+    rep = sub.add_parser("report", help="write DIR/report.md and DIR/report.html from the store")
+    rep.add_argument("dir", help="results directory")
+    rep.set_defaults(func=_cmd_report)
+    cmp = sub.add_parser("compare", help="compare two results stores cell by cell")
+    cmp.add_argument("a", help="results directory A (before)")
+    cmp.add_argument("b", help="results directory B (after)")
+    cmp.add_argument("--threshold", type=float, default=0.05, help="relative change flagged (default 0.05)")
+    cmp.add_argument("--timing", action="store_true", help="also compare timing metrics")
+    cmp.add_argument("--csv", metavar="FILE", help="write every change to a CSV file")
+    cmp.add_argument("--fail-on-regression", action="store_true", help="exit 1 if a regression is flagged")
+    cmp.set_defaults(func=_cmd_compare)
     return parser
 
 

@@ -1,0 +1,134 @@
+"""The paper's seven claims (shared/paper-notes.md), tested on stored results.
+
+Each claim reads named cells of the paper matrix from a :class:`ResultsView` and returns the
+paper's statement and figure, the figure measured here, and a verdict: ``holds``,
+``does not hold`` or ``not measured`` (a cell it needs is missing or not ok).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bench.metrics import joint_velocities
+from bench.results_view import ResultsView
+
+HOLDS, FAILS, MISSING = "holds", "does not hold", "not measured"
+MACHINE_PRECISION_M = 1e-12  # 1e-9 mm
+STEPWISE_SCENES = ("paper-s1", "paper-s2", "paper-s2-lambda40", "window")
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    number: int
+    statement: str
+    paper: str
+    measured: str
+    verdict: str
+
+
+def _verdict(ok: bool) -> str:
+    return HOLDS if ok else FAILS
+
+
+def claim_exact_tracking(view: ResultsView) -> ClaimResult:
+    statement = "The stepwise method tracks the end point exactly at every sample."
+    cells = [view.ok_cell(s, "stepwise") for s in STEPWISE_SCENES]
+    if any(c is None for c in cells):
+        return ClaimResult(1, statement, "exact (Figs 6, 9, 14)", "stepwise cells missing", MISSING)
+    worst = max(c.max_tracking_error_m for c in cells)
+    return ClaimResult(1, statement, "exact (Figs 6, 9, 14)",
+                       f"largest end-point error over S1, S2 (λ 45, 40) and window: {worst * 1e3:.3g} mm",
+                       _verdict(worst <= MACHINE_PRECISION_M))
+
+
+def claim_clearance(view: ResultsView) -> ClaimResult:
+    statement = "The stepwise method keeps every link clear of the obstacle (d_min > r) in S1, S2 and the window task."
+    parts, ok = [], True
+    for scene in ("paper-s1", "paper-s2", "window"):
+        c = view.ok_cell(scene, "stepwise")
+        if c is None:
+            return ClaimResult(2, statement, "collision free (Figs 8, 14)", f"{scene} missing", MISSING)
+        ok &= c.min_clearance_m > 0 and c.collisions == 0
+        parts.append(f"{scene}: min clearance {c.min_clearance_m * 1e3:.2f} mm, d_min {c.min_dmin_m * 1e3:.2f} mm")
+    return ClaimResult(2, statement, "collision free (Figs 8, 14)", "; ".join(parts), _verdict(ok))
+
+
+def claim_h_declines(view: ResultsView) -> ClaimResult:
+    statement = "H_v keeps declining in S1."
+    c = view.ok_cell("paper-s1", "stepwise")
+    series = view.series(c.key) if c is not None else None
+    if series is None:
+        return ClaimResult(3, statement, "declining (Fig. 8)", "paper-s1 stepwise missing", MISSING)
+    rises = int(np.count_nonzero(np.diff(series.h) > 1e-12))
+    return ClaimResult(3, statement, "declining (Fig. 8)",
+                       f"H_v from {series.h[0]:.3g} to {series.h[-1]:.3g}; rises at {rises} of "
+                       f"{len(series.h) - 1} steps (min {series.h.min():.3g})", _verdict(rises == 0))
+
+
+def claim_lambda(view: ResultsView) -> ClaimResult:
+    statement = "Lowering λ from 45 to 40 in S2 reduces joint-velocity fluctuation."
+    a, b = view.ok_cell("paper-s2", "stepwise"), view.ok_cell("paper-s2-lambda40", "stepwise")
+    if a is None or b is None:
+        return ClaimResult(4, statement, "smaller (Figs 10, 11)", "S2 stepwise cells missing", MISSING)
+    return ClaimResult(4, statement, "smaller (Figs 10, 11)",
+                       f"largest joint-velocity jump {a.velocity_fluctuation:.3g} rad/s at λ = 45, "
+                       f"{b.velocity_fluctuation:.3g} rad/s at λ = 40",
+                       _verdict(b.velocity_fluctuation < a.velocity_fluctuation))
+
+
+def claim_gpm_period(view: ResultsView) -> ClaimResult:
+    statement = ("GPM accumulates end-point error, and a smaller sampling period gives a larger accumulated "
+                 "error (forward Euler predicts the opposite).")
+    cells = {p: view.ok_cell("paper-gpm", "gpm-adaptive", period=p, psi=-1.0) for p in (0.01, 0.005, 0.001)}
+    if any(c is None for c in cells.values()):
+        return ClaimResult(5, statement, "error grows (Fig. 15)", "paper-gpm cells missing", MISSING)
+    finals = {}
+    growing = True
+    for p, c in cells.items():
+        s = view.series(c.key)
+        err = np.linalg.norm(s.end_point - s.target, axis=1)
+        finals[p] = err[-1]
+        growing &= err[-1] > err[len(err) // 2] > 0
+    measured = ", ".join(f"{p * 1e3:g} ms: final error {finals[p] * 1e3:.3g} mm" for p in sorted(finals, reverse=True))
+    smaller_worse = finals[0.001] > finals[0.005] > finals[0.01]
+    return ClaimResult(5, statement, "error grows; larger at smaller periods (Fig. 15)",
+                       measured + ("; the error grows along the path" if growing else "; the error does not grow"),
+                       _verdict(growing and smaller_worse))
+
+
+def claim_runtime(view: ResultsView) -> ClaimResult:
+    statement = "Runtime for 200 parts: stepwise 0.235 s, GPM 0.328 s, improved GPM (0.1 mm) 0.623 s."
+    paper = "stepwise/GPM 0.72, stepwise/improved 0.38 (MATLAB, 2 GHz)"
+    cells = {m: view.ok_cell("paper-timing", m) for m in ("stepwise", "gpm-adaptive", "gpm-improved", "gpm")}
+    if any(cells[m] is None for m in ("stepwise", "gpm-adaptive", "gpm-improved")):
+        return ClaimResult(6, statement, paper, "paper-timing cells missing", MISSING)
+    t = {m: c.total_s for m, c in cells.items() if c is not None}
+    r_gpm, r_imp = t["stepwise"] / t["gpm-adaptive"], t["stepwise"] / t["gpm-improved"]
+    measured = (f"stepwise {t['stepwise'] * 1e3:.2f} ms, GPM (Eq. 1) {t['gpm-adaptive'] * 1e3:.2f} ms, improved GPM "
+                f"{t['gpm-improved'] * 1e3:.2f} ms (sum of per-step medians, one run): stepwise/GPM {r_gpm:.2f}, "
+                f"stepwise/improved {r_imp:.2f}")
+    return ClaimResult(6, statement, paper, measured, _verdict(r_gpm < 1 and r_imp < 1))
+
+
+def claim_scale_factor(view: ResultsView) -> ClaimResult:
+    statement = "The scale factor k affects only the redundant joint's velocity."
+    cells = [view.ok_cell("paper-s2", "stepwise", k=k) for k in (0.001, 0.006)]
+    if any(c is None for c in cells):
+        return ClaimResult(7, statement, "only θ1 (§6)", "paper-s2 stepwise k sweep missing", MISSING)
+    qd = [joint_velocities(view.series(c.key)) for c in cells]
+    change = np.abs(qd[0] - qd[1]).max(axis=0)
+    names = ", ".join(f"θ{j + 1} {change[j]:.3g}" for j in range(len(change)))
+    others = change[1:].max()
+    return ClaimResult(7, statement, "only θ1 (§6)",
+                       f"largest change of joint velocity between k = 0.001 and 0.006 (rad/s): {names}",
+                       _verdict(others <= 1e-9 * max(1.0, change[0])))
+
+
+CLAIMS = (claim_exact_tracking, claim_clearance, claim_h_declines, claim_lambda, claim_gpm_period, claim_runtime,
+          claim_scale_factor)
+
+
+def evaluate_claims(view: ResultsView) -> list[ClaimResult]:
+    return [claim(view) for claim in CLAIMS]

@@ -1,0 +1,76 @@
+"""``redbench compare A B``: the change of every metric per cell present in both stores.
+
+Cells are matched on (scene, method, parameters, repeat), so stores from two commits (whose
+keys differ by code version) compare. A regression is a cell that was ok in A and is not in
+B, or a metric that got worse by more than ``threshold`` (relative) plus ``ABS_TOL`` of its
+unit: larger for lower-is-better metrics, smaller for the clearances. Timing metrics count
+only with ``timing=True`` (machines differ).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pandas as pd
+
+from bench.export import cells_frame
+from bench.metrics import METRIC_COLUMNS, TIMING_COLUMNS
+
+MATCH = ["scene", "method", "params", "repeat"]
+HIGHER_IS_BETTER = {"min_clearance_m", "min_dmin_m"}
+NOT_COMPARED = {"steps"}
+ABS_TOL = {"max_tracking_error_m": 1e-12, "rms_tracking_error_m": 1e-12, "min_clearance_m": 1e-12,
+           "min_dmin_m": 1e-12, "collisions": 0.0}
+
+
+@dataclass
+class Comparison:
+    changes: pd.DataFrame  # one row per (cell, metric) present in both
+    regressions: pd.DataFrame
+    only_a: pd.DataFrame
+    only_b: pd.DataFrame
+
+
+def compare(dir_a, dir_b, threshold: float = 0.05, timing: bool = False) -> Comparison:
+    a, b = cells_frame(dir_a), cells_frame(dir_b)
+    merged = a.merge(b, on=MATCH, how="outer", suffixes=("_a", "_b"), indicator=True)
+    only_a = merged[merged._merge == "left_only"][MATCH].reset_index(drop=True)
+    only_b = merged[merged._merge == "right_only"][MATCH].reset_index(drop=True)
+    both = merged[merged._merge == "both"]
+    rows = []
+    for r in both.itertuples(index=False):
+        rec = r._asdict()
+        status_a, status_b = rec["status_a"], rec["status_b"]
+        if status_a == "ok" and status_b != "ok":
+            rows.append({**{k: rec[k] for k in MATCH}, "metric": "status", "a": status_a, "b": status_b,
+                         "change": float("nan"), "regression": True})
+            continue
+        for m in METRIC_COLUMNS:
+            if m in NOT_COMPARED or (m in TIMING_COLUMNS and not timing):
+                continue
+            va, vb = rec[f"{m}_a"], rec[f"{m}_b"]
+            if pd.isna(va) or pd.isna(vb):
+                continue
+            tol = threshold * abs(va) + ABS_TOL.get(m, 0.0)
+            worse = (vb < va - tol) if m in HIGHER_IS_BETTER else (vb > va + tol)
+            rel = (vb - va) / abs(va) if va else (0.0 if vb == va else float("inf"))
+            rows.append({**{k: rec[k] for k in MATCH}, "metric": m, "a": va, "b": vb, "change": rel,
+                         "regression": bool(worse)})
+    changes = pd.DataFrame(rows, columns=[*MATCH, "metric", "a", "b", "change", "regression"])
+    changes = changes.sort_values([*MATCH, "metric"], kind="stable").reset_index(drop=True)
+    return Comparison(changes, changes[changes.regression].reset_index(drop=True), only_a, only_b)
+
+
+def describe(result: Comparison, threshold: float) -> str:
+    lines = [f"{result.changes[MATCH].drop_duplicates().shape[0]} cells in both stores, "
+             f"{len(result.regressions)} regression(s) beyond {threshold:.0%}"]
+    for r in result.regressions.itertuples(index=False):
+        label = f"{r.scene}/{r.method}{'' if r.params == '{}' else ' ' + r.params}#{r.repeat}"
+        if r.metric == "status":
+            lines.append(f"  REGRESSION {label}: status {r.a} -> {r.b}")
+        else:
+            lines.append(f"  REGRESSION {label}: {r.metric} {r.a:.6g} -> {r.b:.6g} ({r.change:+.1%})")
+    for name, frame in (("only in A", result.only_a), ("only in B", result.only_b)):
+        for r in frame.itertuples(index=False):
+            lines.append(f"  {name}: {r.scene}/{r.method}{'' if r.params == '{}' else ' ' + r.params}#{r.repeat}")
+    return "\n".join(lines)

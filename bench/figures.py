@@ -1,0 +1,166 @@
+"""The report's figures (matplotlib, PNG), redrawn from stored series only.
+
+Robot poses are drawn by forward kinematics of the stored q (the harness's Pinocchio model);
+no method is run.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
+
+from bench.metrics import joint_velocities, tracking_errors  # noqa: E402
+from bench.problem import load_problem  # noqa: E402
+from bench.results_view import ResultsView  # noqa: E402
+
+DPI = 100
+
+
+def _save(fig, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def _draw_obstacles(ax, problem, scale: float) -> None:
+    for o in problem.scene.obstacles:
+        c = o.centre / scale
+        if o.shape in ("circle", "sphere", "cylinder"):
+            ax.add_patch(Circle(c[:2], o.radius / scale, color="tab:red", alpha=0.35))
+        elif o.shape == "box":
+            w, h = o.size[0] / scale, o.size[1] / scale
+            ax.add_patch(Rectangle((c[0] - w / 2, c[1] - h / 2), w, h, color="tab:gray", alpha=0.5))
+        else:
+            ax.plot(c[0], c[1], "kx")
+
+
+def configurations(view: ResultsView, scene: str, out: Path, title: str) -> Path | None:
+    """Links drawn at every sample with the obstacle (Figs 6, 9, 14)."""
+    cell = view.ok_cell(scene, "stepwise")
+    if cell is None:
+        return None
+    series = view.series(cell.key)
+    problem = load_problem(scene)
+    scale, unit = problem.scene.scale, problem.scene.unit
+    fig, ax = plt.subplots(figsize=(6, 6))
+    _draw_obstacles(ax, problem, scale)
+    cmap = plt.get_cmap("viridis")
+    n = len(series.q)
+    for k, q in enumerate(series.q):
+        pts = problem.robot.draw_points(q) / scale
+        ax.plot(pts[:, 0], pts[:, 1], "-o", color=cmap(k / max(1, n - 1)), lw=1, ms=2)
+    ax.plot(series.target[:, 0] / scale, series.target[:, 1] / scale, "k--", lw=1, label="path")
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"x [{unit}]")
+    ax.set_ylabel(f"y [{unit}]")
+    ax.set_title(title)
+    ax.legend(loc="best")
+    return _save(fig, out)
+
+
+def joint_angles(view: ResultsView, scene: str, out: Path) -> Path | None:
+    """Joint angles over time (Fig. 7)."""
+    cell = view.ok_cell(scene, "stepwise")
+    if cell is None:
+        return None
+    s = view.series(cell.key)
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for j in range(s.q.shape[1]):
+        ax.plot(s.t, np.degrees(s.q[:, j]), "-o", ms=3, label=f"θ{j + 1}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("joint angle [deg]")
+    ax.set_title(f"{scene}, stepwise: joint angles (Fig. 7)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    return _save(fig, out)
+
+
+def dmin_and_h(view: ResultsView, scene: str, out: Path) -> Path | None:
+    """d_min and H_v over time (Fig. 8)."""
+    cell = view.ok_cell(scene, "stepwise")
+    if cell is None:
+        return None
+    s = view.series(cell.key)
+    problem = load_problem(scene)
+    scale, unit = problem.scene.scale, problem.scene.unit
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(s.t, s.d_min / scale, "b-o", ms=3, label="d_min")
+    radius = max((o.radius for o in problem.scene.obstacles), default=0.0) / scale
+    ax.axhline(radius, color="tab:red", ls=":", label="obstacle radius")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"d_min [{unit}]")
+    ax2 = ax.twinx()
+    ax2.plot(s.t, s.h, "g-s", ms=3, label="H_v")
+    ax2.set_ylabel("H_v")
+    lines = ax.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
+    ax.legend(lines, ["d_min", "obstacle radius", "H_v"], loc="best")
+    ax.set_title(f"{scene}, stepwise: d_min and H_v (Fig. 8)")
+    return _save(fig, out)
+
+
+def velocities_side_by_side(view: ResultsView, scenes: tuple[str, str], out: Path) -> Path | None:
+    """Joint velocities at λ = 45 and λ = 40 (Figs 10, 11)."""
+    cells = [view.ok_cell(s, "stepwise") for s in scenes]
+    if any(c is None for c in cells):
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.5), sharey=True)
+    for ax, scene, cell, fig_no in zip(axes, scenes, cells, ("Fig. 10", "Fig. 11")):
+        s = view.series(cell.key)
+        qd = joint_velocities(s)
+        for j in range(qd.shape[1]):
+            ax.step(s.t[:-1], qd[:, j], where="post", label=f"θ{j + 1}")
+        lam = load_problem(scene).scene.criterion.lam * 1e3
+        ax.set_title(f"{scene} (λ = {lam:g} mm, {fig_no})")
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("joint velocity [rad/s]")
+    axes[0].legend()
+    return _save(fig, out)
+
+
+def gpm_errors(view: ResultsView, out: Path) -> Path | None:
+    """GPM end-point error over time at each sampling period (Fig. 15)."""
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    drawn = 0
+    colours = {0.01: "tab:blue", 0.005: "tab:orange", 0.001: "tab:green"}
+    for method, style in (("gpm-adaptive", "-"), ("gpm", "--")):
+        for period in (0.01, 0.005, 0.001):
+            params = {"period": period, "psi": -1.0} if method == "gpm-adaptive" else {"period": period}
+            cell = view.ok_cell("paper-gpm", method, **params)
+            if cell is None:
+                continue
+            s = view.series(cell.key)
+            ax.plot(s.t, tracking_errors(s) * 1e3, style, color=colours[period], label=f"{method}, {period * 1e3:g} ms")
+            drawn += 1
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("end-point error [mm]")
+    ax.set_title("paper-gpm: GPM end-point error by sampling period (Fig. 15)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, out)
+
+
+def step_times(view: ResultsView, scene: str, out: Path) -> Path | None:
+    """Per-step time by method (box plot of the per-step medians)."""
+    c = view.cells
+    cells = c[(c.scene == scene) & (c.status == "ok")].sort_values("label") if not c.empty else c
+    if cells.empty:
+        return None
+    data = [view.series(k).step_s[1:] * 1e6 for k in cells.key]
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.boxplot(data, showfliers=False)
+    ax.set_xticks(range(1, len(data) + 1), list(cells.label), rotation=20, ha="right", fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylabel("time per step [µs]")
+    ax.set_title(f"{scene}: per-step time by method")
+    ax.grid(alpha=0.3, axis="y")
+    return _save(fig, out)

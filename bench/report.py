@@ -1,0 +1,182 @@
+"""``redbench report DIR``: ``DIR/report.md`` and a standalone ``DIR/report.html`` from the
+store alone (figures in ``DIR/figures/``, embedded in the HTML)."""
+
+from __future__ import annotations
+
+import datetime as dt
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from bench import figures
+from bench.claims import evaluate_claims
+from bench.document import Document, Figure, Heading, Paragraph, Table
+from bench.results_view import ResultsView
+from bench.sgm import normalised_sgm
+
+# (column, header, scale to the shown unit, lower is better)
+SCENE_COLUMNS = (
+    ("max_tracking_error_m", "max error [mm]", 1e3, True),
+    ("rms_tracking_error_m", "RMS error [mm]", 1e3, True),
+    ("min_clearance_m", "min clearance [mm]", 1e3, False),
+    ("collisions", "collisions [samples]", 1, True),
+    ("velocity_fluctuation", "velocity fluctuation [rad/s]", 1, True),
+    ("rms_joint_acceleration", "RMS joint acc. [rad/s²]", 1, True),
+    ("median_step_s", "median step [µs]", 1e6, True),
+)
+# (column, header, shift in the column's SI unit)
+SUMMARY_METRICS = (
+    ("max_tracking_error_m", "max error", 1e-6),
+    ("velocity_fluctuation", "velocity fluctuation", 1e-3),
+    ("rms_joint_acceleration", "RMS joint acc.", 1e-3),
+    ("median_step_s", "median step time", 1e-6),
+)
+FAILURE_PENALTY = 10.0
+
+
+def fmt(x: float) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "–"
+    if isinstance(x, (int, np.integer)) or float(x).is_integer() and abs(x) < 1e6:
+        return str(int(x))
+    return f"{x:.3g}"
+
+
+def scene_table(cells: pd.DataFrame, scene: str) -> Table:
+    """Methods × metrics (median over repeats of ok cells), the best value of each column bold."""
+    rows, values = [], []
+    group = cells[cells.scene == scene]
+    for label, g in sorted(group.groupby("label"), key=lambda kv: kv[0]):
+        ok = g[g.status == "ok"]
+        status = f"{len(ok)}/{len(g)} ok" if len(ok) < len(g) else f"{len(g)} ok"
+        if ok.empty:
+            rows.append([label, status + ": " + g.status.iloc[0]] + ["–"] * len(SCENE_COLUMNS))
+            values.append([None] * len(SCENE_COLUMNS))
+            continue
+        med = [float(ok[col].median()) * scale for col, _, scale, _ in SCENE_COLUMNS]
+        values.append(med)
+        rows.append([label, status] + [fmt(v) for v in med])
+    for j, (_, _, _, lower) in enumerate(SCENE_COLUMNS):
+        column = [v[j] for v in values if v[j] is not None]
+        if not column:
+            continue
+        best = min(column) if lower else max(column)
+        for i, v in enumerate(values):
+            if v[j] is not None and v[j] == best:
+                rows[i][2 + j] = f"**{rows[i][2 + j]}**"
+    return Table(f"Scene {scene}: median over repeats; best of each column in bold",
+                 ["method", "cells"] + [h for _, h, _, _ in SCENE_COLUMNS], rows)
+
+
+def summary_table(cells: pd.DataFrame) -> Table:
+    """Per method, over its default-parameter cells: success rate and normalised SGMs."""
+    default = cells[cells.params == "{}"]
+    methods = sorted(default.method.unique())
+    rows = []
+    sgm = {}
+    for col, _, shift in SUMMARY_METRICS:
+        per_method: dict[str, list[float]] = {m: [] for m in methods}
+        for _scene, g in default.groupby("scene"):
+            ok = g[g.status == "ok"]
+            if ok.empty:
+                continue
+            penalty = FAILURE_PENALTY * float(ok[col].max())
+            for m, gm in g.groupby("method"):
+                okm = gm[gm.status == "ok"]
+                per_method[m].append(float(okm[col].median()) if not okm.empty else penalty)
+        sgm[col] = normalised_sgm({m: v for m, v in per_method.items() if v}, shift)
+    for m in methods:
+        g = default[(default.method == m) & (default.status != "skipped")]
+        rate = (g.status == "ok").mean() if len(g) else float("nan")
+        collision_free = ((g.status == "ok") & (g.collisions == 0)).mean() if len(g) else float("nan")
+        rows.append([m, f"{len(g)}", f"{100 * rate:.0f}%", f"{100 * collision_free:.0f}%"]
+                    + [fmt(sgm[col].get(m, float("nan"))) for col, _, _ in SUMMARY_METRICS])
+    header = ["method", "cells", "success", "collision free"] + [f"{h} (SGM ratio)" for _, h, _ in SUMMARY_METRICS]
+    return Table("Summary across scenes (default parameters): shifted geometric mean normalised to the best "
+                 f"(1.0 = best; a failed cell counts at {FAILURE_PENALTY:g} × the worst successful value on its "
+                 "scene; shifts: 1 µm, 1e-3 rad/s, 1e-3 rad/s², 1 µs)", header, rows)
+
+
+def header_table(view: ResultsView, cells: pd.DataFrame) -> Table:
+    env = view.run["environment"]
+    libs = ", ".join(f"{k} {v}" for k, v in sorted(env["libraries"].items()) if v)
+    blas = "; ".join(f"{b['internal_api']} {b['num_threads']} threads" for b in env.get("blas", [])) or "–"
+    failures = int((~cells.status.isin(["ok", "skipped"])).sum()) if not cells.empty else 0
+    rows = [
+        ["report date", dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")],
+        ["run started", dt.datetime.fromtimestamp(view.run["started"], dt.UTC).strftime("%Y-%m-%d %H:%M UTC")],
+        ["matrix", view.run["matrix"]],
+        ["cells", f"{len(cells)} ({failures} not ok, {int((cells.status == 'skipped').sum())} skipped)"],
+        ["CPU", f"{env['cpu']} ({env['cpus']} CPUs)"],
+        ["Python", env["python"]],
+        ["libraries", libs],
+        ["BLAS", blas],
+        ["git commit", f"{env['git_commit']}{' (dirty tree)' if env['git_dirty'] else ''}"],
+        ["code version", env["code_version"]],
+    ]
+    return Table("Run", ["what", "value"], rows)
+
+
+def build_report(directory: str | Path) -> tuple[Path, Path]:
+    """Write report.md, report.html and figures/ in ``directory``; returns the two paths."""
+    directory = Path(directory)
+    view = ResultsView(directory)
+    try:
+        cells = view.cells
+        doc = Document(f"redbench report: {view.run['matrix']}")
+        doc.add(header_table(view, cells))
+
+        doc.add(Heading("The paper's claims"))
+        claims = evaluate_claims(view)
+        doc.add(Table("Claims of Yao, Zhao & Huang (2010), tested on this run",
+                      ["#", "claim", "paper", "measured here", "verdict"],
+                      [[str(c.number), c.statement, c.paper, c.measured, c.verdict] for c in claims]))
+
+        doc.add(Heading("Summary"))
+        if not cells.empty:
+            doc.add(summary_table(cells))
+            doc.add(Heading("Per scene"))
+            for scene in sorted(cells.scene.unique()):
+                doc.add(scene_table(cells, scene))
+
+        doc.add(Heading("Failures"))
+        bad = cells[cells.status != "ok"].sort_values(["scene", "label", "repeat"]) if not cells.empty else cells
+        if bad.empty:
+            doc.add(Paragraph("Every cell finished ok."))
+        else:
+            doc.add(Table("Cells that did not finish ok", ["scene", "method", "repeat", "status", "message"],
+                          [[r.scene, r.label, str(r.repeat), r.status, r.message] for r in bad.itertuples()]))
+
+        doc.add(Heading("Figures"))
+        figdir = directory / "figures"
+        figdir.mkdir(exist_ok=True)
+        plan = [
+            (lambda p: figures.configurations(view, "paper-s1", p, "paper-s1, stepwise: configurations (Fig. 6)"),
+             "fig06_configurations_s1.png", "Configurations at every sample, S1 (paper Fig. 6)"),
+            (lambda p: figures.joint_angles(view, "paper-s1", p), "fig07_joint_angles_s1.png",
+             "Joint angles over time, S1 (paper Fig. 7)"),
+            (lambda p: figures.dmin_and_h(view, "paper-s1", p), "fig08_dmin_h_s1.png",
+             "d_min and H_v over time, S1 (paper Fig. 8)"),
+            (lambda p: figures.configurations(view, "paper-s2", p, "paper-s2, stepwise: configurations (Fig. 9)"),
+             "fig09_configurations_s2.png", "Configurations at every sample, S2 (paper Fig. 9)"),
+            (lambda p: figures.velocities_side_by_side(view, ("paper-s2", "paper-s2-lambda40"), p),
+             "fig10_11_velocities_s2.png", "Joint velocities at λ = 45 and λ = 40 (paper Figs 10, 11)"),
+            (lambda p: figures.configurations(view, "window", p, "window, stepwise: configurations (Fig. 14)"),
+             "fig14_configurations_window.png", "Configurations through the window (paper Fig. 14; reconstructed)"),
+            (lambda p: figures.gpm_errors(view, p), "fig15_gpm_error.png",
+             "GPM end-point error by sampling period (paper Fig. 15)"),
+            (lambda p: figures.step_times(view, "paper-timing", p), "step_times_timing.png",
+             "Per-step time by method, 200 parts (paper §5)"),
+        ]
+        for draw, name, caption in plan:
+            path = draw(figdir / name)
+            if path is not None:
+                doc.add(Figure(path, caption))
+        md, html_path = directory / "report.md", directory / "report.html"
+        md.write_text(doc.markdown(directory))
+        html_path.write_text(doc.html())
+        return md, html_path
+    finally:
+        view.close()

@@ -1,0 +1,47 @@
+"""Synthetic stores for report tests: cells with chosen metrics and series, no method run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from bench.cell import CellResult
+from bench.matrix import Cell, cell_key
+from bench.metrics import Series, compute_metrics
+from bench.store import Store
+
+
+@dataclass
+class FakeMatrix:
+    name: str = "synthetic"
+    path: Path = Path("synthetic.toml")
+
+
+ENV = {"cpu": "test CPU", "cpus": 2, "python": "3.11", "libraries": {"pin": "4.1.0"}, "blas": [],
+       "git_commit": "abc", "git_dirty": False, "code_version": "test"}
+
+
+def make_series(q: np.ndarray, h: np.ndarray | None = None, error: float = 0.0, dt: float = 0.1) -> Series:
+    n = len(q)
+    t = np.arange(n) * dt
+    target = np.zeros((n, 3))
+    end = target + np.array([error, 0.0, 0.0]) * np.arange(n)[:, None] / max(1, n - 1)
+    return Series(t=t, q=np.asarray(q, float), target=target, end_point=end, d_min=np.full(n, 0.04),
+                  clearance=np.full(n, 0.01), h=np.zeros(n) if h is None else np.asarray(h, float),
+                  contacts=np.zeros(n), step_s=np.full(n, 1e-4))
+
+
+def write_store(directory, cells: list[tuple[str, str, dict, Series | None, str]]) -> Path:
+    """cells: (scene, method, params, series or None, status)."""
+    store = Store(directory)
+    built = [Cell(scene, scene, method, params, 0, 0, cell_key(scene.encode(), method, params, 0, "test"))
+             for scene, method, params, _, _ in cells]
+    run_id = store.start_run(FakeMatrix(), ENV, tuple(built))
+    for cell, (_, _, _, series, status) in zip(built, cells):
+        metrics = compute_metrics(series) if series is not None else None
+        store.write(run_id, cell, CellResult(cell.key, status, "" if status == "ok" else "synthetic failure",
+                                             metrics, series, 0.0), "test")
+    store.close()
+    return Path(directory)

@@ -1,0 +1,141 @@
+import json
+import math
+import re
+import shutil
+import sqlite3
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from bench.claims import FAILS, HOLDS, MISSING, evaluate_claims
+from bench.cli import main
+from bench.compare import compare
+from bench.export import export
+from bench.matrix import load_matrix
+from bench.metrics import TIMING_COLUMNS
+from bench.report import build_report
+from bench.results_view import ResultsView
+from bench.runner import run_matrix
+from bench.sgm import normalised_sgm, shifted_geometric_mean
+from tests.synthetic import make_series, write_store
+
+RAMP = np.linspace(0, 1, 11)[:, None] * np.array([[0.1, 0.2, 0.3]])
+
+
+def claims_of(directory):
+    view = ResultsView(directory)
+    try:
+        return {c.number: c for c in evaluate_claims(view)}
+    finally:
+        view.close()
+
+
+def test_claim_verdicts_follow_the_stored_figures(tmp_path):
+    smooth = RAMP
+    jumpy = RAMP.copy()
+    jumpy[5:] += 0.5  # a jump of joint velocity
+    write_store(tmp_path / "fails", [
+        ("paper-s2", "stepwise", {}, make_series(smooth), "ok"),
+        ("paper-s2-lambda40", "stepwise", {}, make_series(jumpy), "ok"),
+        ("paper-s1", "stepwise", {}, make_series(smooth, h=[5, 1, 2, 1, 1, 1, 1, 1, 1, 1, 1]), "ok"),
+    ])
+    claims = claims_of(tmp_path / "fails")
+    assert claims[4].verdict == FAILS  # λ = 40 fluctuates more here
+    assert claims[3].verdict == FAILS and "rises at 1 of 10 steps" in claims[3].measured
+    assert claims[1].verdict == MISSING  # window and the others are missing
+    write_store(tmp_path / "holds", [
+        ("paper-s2", "stepwise", {}, make_series(jumpy), "ok"),
+        ("paper-s2-lambda40", "stepwise", {}, make_series(smooth), "ok"),
+        ("paper-s1", "stepwise", {}, make_series(smooth, h=[5, 4, 3, 2, 1, 0, 0, 0, 0, 0, 0]), "ok"),
+    ])
+    claims = claims_of(tmp_path / "holds")
+    assert claims[4].verdict == HOLDS and claims[3].verdict == HOLDS
+
+
+def test_claim_gpm_period_and_runtime_from_synthetic_cells(tmp_path):
+    cells = [("paper-gpm", "gpm-adaptive", {"period": p, "psi": -1.0}, make_series(RAMP, error=e), "ok")
+             for p, e in ((0.01, 1e-4), (0.005, 5e-5), (0.001, 1e-5))]
+    write_store(tmp_path / "s", cells)
+    claim = claims_of(tmp_path / "s")[5]
+    assert claim.verdict == FAILS and "1 ms: final error 0.01 mm" in claim.measured
+    cells = [("paper-gpm", "gpm-adaptive", {"period": p, "psi": -1.0}, make_series(RAMP, error=e), "ok")
+             for p, e in ((0.01, 1e-5), (0.005, 5e-5), (0.001, 1e-4))]
+    write_store(tmp_path / "t", cells)
+    assert claims_of(tmp_path / "t")[5].verdict == HOLDS
+
+
+def test_shifted_geometric_mean_by_hand():
+    values, shift = [1.0, 4.0, 16.0], 1.0
+    expected = math.exp((math.log(2) + math.log(5) + math.log(17)) / 3) - 1
+    assert shifted_geometric_mean(values, shift) == pytest.approx(expected)
+    ratios = normalised_sgm({"a": [1.0, 1.0], "b": [3.0, 7.0]}, shift=1.0)
+    assert ratios["a"] == 1.0
+    assert ratios["b"] == pytest.approx(math.sqrt(4 * 8) / 2)
+    assert normalised_sgm({"a": [0.0], "b": [1.0]}, shift=1.0)["b"] == pytest.approx(2.0)
+
+
+SMALL = """
+name = "small"
+timing_repeats = 0
+[[groups]]
+scenes = ["paper-s1", "paper-s2"]
+methods = ["stepwise", "gpm"]
+"""
+
+
+@pytest.fixture(scope="module")
+def small_store(tmp_path_factory):
+    root = tmp_path_factory.mktemp("small")
+    (root / "small.toml").write_text(SMALL)
+    run_matrix(load_matrix(root / "small.toml"), root / "a", progress=False)
+    return root
+
+
+def test_compare_flags_a_planted_regression(small_store, tmp_path):
+    a, b = small_store / "a", tmp_path / "b"
+    shutil.copytree(a, b)
+    with sqlite3.connect(b / "results.sqlite") as conn:
+        key, metrics = conn.execute("SELECT key, metrics FROM cells WHERE scene = 'paper-s2' AND method = 'gpm'"
+                                    ).fetchone()
+        planted = json.loads(metrics)
+        planted["max_tracking_error_m"] *= 1.5
+        conn.execute("UPDATE cells SET metrics = ? WHERE key = ?", (json.dumps(planted), key))
+        conn.execute("DELETE FROM cells WHERE scene = 'paper-s1' AND method = 'gpm'")
+    result = compare(a, b)
+    assert list(zip(result.regressions.scene, result.regressions.method, result.regressions.metric)) == [
+        ("paper-s2", "gpm", "max_tracking_error_m")]
+    assert list(result.only_a.method) == ["gpm"] and result.only_b.empty
+    assert main(["compare", str(a), str(b)]) == 0
+    assert main(["compare", str(a), str(b), "--fail-on-regression"]) == 1
+    assert main(["compare", str(a), str(a), "--fail-on-regression"]) == 0
+
+
+def test_report_is_written_from_the_store_alone(small_store):
+    md, html = build_report(small_store / "a")
+    text = md.read_text()
+    for title in ("**Run**", "**Claims of Yao, Zhao & Huang (2010), tested on this run**",
+                  "**Summary across scenes", "**Scene paper-s1: median over repeats", "## Failures"):
+        assert title in text
+    assert "| 7 | The scale factor k" in text and "not measured" in text
+    page = html.read_text()
+    assert re.findall(r"src='([^']{0,22})", page) and all(s.startswith("data:image/png;base64,")
+                                                        for s in re.findall(r"src='([^']{0,22})", page))
+    assert "<table>" in page and (small_store / "a" / "figures" / "fig06_configurations_s1.png").is_file()
+
+
+@pytest.mark.slow
+def test_committed_paper_results_are_reproduced(tmp_path):
+    committed = pd.read_csv("results/paper/cells.csv")
+    matrix = load_matrix("paper")
+    run_matrix(matrix, tmp_path / "paper", progress=False)
+    export(tmp_path / "paper", csv=tmp_path / "cells.csv")
+    fresh = pd.read_csv(tmp_path / "cells.csv")
+    keep = [c for c in committed.columns if c not in TIMING_COLUMNS]
+    assert list(committed[["scene", "method", "params", "repeat"]].itertuples(index=False)) == list(
+        fresh[["scene", "method", "params", "repeat"]].itertuples(index=False))
+    for column in keep:
+        if committed[column].dtype.kind in "fi":
+            np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-9, atol=1e-12, err_msg=column)
+        else:
+            assert list(fresh[column].fillna("")) == list(committed[column].fillna("")), column
