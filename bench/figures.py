@@ -13,8 +13,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
+from bench.drawing import draw_obstacles  # noqa: E402
 from bench.metrics import joint_velocities, tracking_errors  # noqa: E402
 from bench.problem import load_problem  # noqa: E402
 from bench.results_view import ResultsView  # noqa: E402
@@ -28,18 +28,6 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _draw_obstacles(ax, problem, scale: float) -> None:
-    for o in problem.scene.obstacles:
-        c = o.centre / scale
-        if o.shape in ("circle", "sphere", "cylinder"):
-            ax.add_patch(Circle(c[:2], o.radius / scale, color="tab:red", alpha=0.35))
-        elif o.shape == "box":
-            w, h = o.size[0] / scale, o.size[1] / scale
-            ax.add_patch(Rectangle((c[0] - w / 2, c[1] - h / 2), w, h, color="tab:gray", alpha=0.5))
-        else:
-            ax.plot(c[0], c[1], "kx")
-
-
 def configurations(view: ResultsView, scene: str, out: Path, title: str) -> Path | None:
     """Links drawn at every sample with the obstacle (Figs 6, 9, 14)."""
     cell = view.ok_cell(scene, "stepwise")
@@ -49,7 +37,7 @@ def configurations(view: ResultsView, scene: str, out: Path, title: str) -> Path
     problem = load_problem(scene)
     scale, unit = problem.scene.scale, problem.scene.unit
     fig, ax = plt.subplots(figsize=(6, 6))
-    _draw_obstacles(ax, problem, scale)
+    draw_obstacles(ax, problem.scene.obstacles, scale)
     cmap = plt.get_cmap("viridis")
     n = len(series.q)
     for k, q in enumerate(series.q):

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from bench.errors import MatrixFileError, UnknownNameError
+from bench.named_files import resolve_named_file, toml_names
 from bench.scene import resolve_scene_path, scene_names
 from bench.version import code_version
 
@@ -84,19 +85,12 @@ def cell_key(scene_content: bytes, method: str, params: dict[str, Any], repeat: 
 
 
 def matrix_names() -> list[str]:
-    return sorted(p.stem for p in MATRICES_DIR.glob("*.toml"))
+    return toml_names(MATRICES_DIR)
 
 
 def resolve_matrix_path(name_or_path: str | Path) -> Path:
-    candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.exists():
-        if not candidate.is_file():
-            raise MatrixFileError(candidate, None, "no such matrix file")
-        return candidate
-    path = MATRICES_DIR / f"{name_or_path}.toml"
-    if not path.is_file():
-        raise UnknownNameError("matrix", str(name_or_path), matrix_names())
-    return path
+    """A matrix name (``paper``) or a path to a matrix TOML file."""
+    return resolve_named_file(name_or_path, MATRICES_DIR, "matrix", MatrixFileError)
 
 
 def _expand_grid(path: Path, key: str, grid: dict[str, Any]) -> list[dict[str, Any]]:

@@ -9,6 +9,7 @@ Ctrl-C cancels what is pending; every finished cell is already stored.
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -48,7 +49,8 @@ def _local(cells: list[Cell], timeout: float | None) -> Iterator[tuple[Cell, Cel
 
 
 def _pool(cells: list[Cell], timeout: float | None, workers: int) -> Iterator[tuple[Cell, CellResult]]:
-    pool = ProcessPoolExecutor(max_workers=workers)
+    # Workers ignore SIGINT: Ctrl-C is handled here, so an interrupted cell is never stored.
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN))
     futures = {pool.submit(run_cell, cell, timeout): cell for cell in cells}
     try:
         for future in as_completed(futures):

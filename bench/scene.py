@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from bench.errors import SceneFileError, UnknownNameError
+from bench.errors import SceneFileError
+from bench.named_files import resolve_named_file, toml_names
 
 SCENES_DIR = Path(__file__).resolve().parent.parent / "robots" / "scenes"
 UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
@@ -103,22 +104,14 @@ class SceneSpec:
         return UNITS[self.unit]
 
 
-def scene_names(directory: Path = SCENES_DIR) -> list[str]:
-    """Names of the scene files in ``directory``, sorted."""
-    return sorted(p.stem for p in directory.glob("*.toml"))
+def scene_names() -> list[str]:
+    """Names of the built-in scene files, sorted."""
+    return toml_names(SCENES_DIR)
 
 
 def resolve_scene_path(name_or_path: str | Path) -> Path:
     """A scene name (``paper-s1``) or a path to a TOML file; unknown names list the known."""
-    candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.exists():
-        if not candidate.is_file():
-            raise SceneFileError(candidate, None, "no such scene file")
-        return candidate
-    path = SCENES_DIR / f"{name_or_path}.toml"
-    if not path.is_file():
-        raise UnknownNameError("scene", str(name_or_path), scene_names())
-    return path
+    return resolve_named_file(name_or_path, SCENES_DIR, "scene", SceneFileError)
 
 
 class _Reader:

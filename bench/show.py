@@ -54,7 +54,8 @@ def plot_scene(problem: Problem, out: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Rectangle
+
+    from bench.drawing import draw_obstacles
 
     s, scale = problem.scene, problem.scene.scale
     robot = problem.robot
@@ -63,16 +64,7 @@ def plot_scene(problem: Problem, out: Path) -> None:
     samples = problem.samples.points / scale
     if robot.planar:
         fig, ax = plt.subplots(figsize=(6, 6))
-        for o in s.obstacles:
-            c = o.centre / scale
-            if o.shape in ("circle", "sphere", "cylinder"):
-                ax.add_patch(Circle(c[:2], o.radius / scale, color="tab:red", alpha=0.4))
-            elif o.shape == "box":
-                w, h = o.size[0] / scale, o.size[1] / scale
-                ax.add_patch(Rectangle((c[0] - w / 2, c[1] - h / 2), w, h, color="tab:gray", alpha=0.5))
-            else:
-                ax.plot(c[0], c[1], "kx")
-            ax.annotate(o.name, c[:2])
+        draw_obstacles(ax, s.obstacles, scale, names=True)
         ax.plot(path[:, 0], path[:, 1], "b-", lw=1, label="path")
         ax.plot(samples[:, 0], samples[:, 1], "b.", ms=4)
         ax.plot(pts[:, 0], pts[:, 1], "ko-", lw=2, label="robot at q0")

@@ -76,7 +76,12 @@ class QPIK(VelocityMethod):
         ub = np.minimum(self.v_max, (self.robot.q_upper - q) / dt)
         if self.p["solver"] == "osqp":  # OSQP takes sparse matrices
             P, G = scipy.sparse.csc_matrix(P), scipy.sparse.csc_matrix(G)
-        v = qpsolvers.solve_qp(P, c, G, h, lb=lb, ub=ub, solver=p["solver"], initvals=self.warm, **self.settings)
+        problem = qpsolvers.Problem(P, c, G, h, lb=lb, ub=ub)
+        solution = qpsolvers.solve_problem(problem, solver=p["solver"], initvals=self.warm, **self.settings)
+        info = solution.extras.get("info")
+        if info is not None and "interrupted" in str(getattr(info, "status", "")):
+            raise KeyboardInterrupt  # the solver caught Ctrl-C: pass it on, it is not a failure
+        v = solution.x if solution.found else None
         if v is None or not np.all(np.isfinite(v)):
             raise MethodFailure(f"QP ({p['solver']}) found no solution at t = {t:.4g} s")
         self.warm = v

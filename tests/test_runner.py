@@ -180,3 +180,27 @@ def test_sigkill_part_way_then_resume_stores_every_cell_once(tmp_path):
         n = store.conn.execute("SELECT COUNT(*) FROM series WHERE key = ?", (c["key"],)).fetchone()[0]
         assert n == c["metrics"]["steps"] + 1
     store.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_ctrl_c_stops_cleanly_with_finished_cells_stored(tmp_path, workers):
+    (tmp_path / "kill.toml").write_text(KILL)
+    out = tmp_path / "out"
+    db = out / "results.sqlite"
+    cmd = [sys.executable, "-m", "bench.cli", "run", str(tmp_path / "kill.toml"), "--out", str(out),
+           "--workers", workers]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while _count(db) < 2 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err[-500:]
+    assert "interrupted: every finished cell is stored" in err
+    store = Store(out)
+    cells = store.cells()
+    assert 2 <= len(cells) < 18 and all(c["status"] == "ok" for c in cells)
+    assert store.integrity() == "ok"
+    store.close()
