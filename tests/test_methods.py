@@ -99,9 +99,9 @@ def test_stepwise_runs_on_the_panda_with_a_numeric_manifold():
     assert min(problem.distances().clearance(q) for q in trajectory.q) > 0.0
 
 
-def test_k_changes_only_the_redundant_joint_velocity_on_a_fixed_manifold():
-    """Claim 7, checked where it can hold exactly: θ2, θ3 are functions of (W, θ1), so k acts
-    through θ1 only; a change of k that leaves θ1 unchanged leaves every joint unchanged."""
+def test_stepwise_configurations_lie_on_the_manifold_of_their_theta1():
+    """Every configuration is G(W, θ1) on the branch of q0: θ2, θ3 follow from (W, θ1), so the
+    scale factor k acts through θ1 (claim 7 itself is measured in the report)."""
     problem = load_problem("paper-s2")
     a = simulate(problem, make_method("stepwise", problem, k=0.0))
     manifold = problem.robot.manifold("xy")
