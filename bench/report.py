@@ -71,32 +71,34 @@ def scene_table(cells: pd.DataFrame, scene: str) -> Table:
 
 
 def summary_table(cells: pd.DataFrame) -> Table:
-    """Per method, over its default-parameter cells: success rate and normalised SGMs."""
-    default = cells[cells.params == "{}"]
-    methods = sorted(default.method.unique())
-    rows = []
+    """Per method and parameter set (a row of the scene tables), over the scenes it ran on:
+    success rate, collision-free rate and the normalised shifted geometric means."""
+    ran = cells[cells.status != "skipped"]
+    labels = sorted(ran.label.unique())
     sgm = {}
     for col, _, shift in SUMMARY_METRICS:
-        per_method: dict[str, list[float]] = {m: [] for m in methods}
-        for _scene, g in default.groupby("scene"):
+        per_label: dict[str, list[float]] = {label: [] for label in labels}
+        for _scene, g in ran.groupby("scene"):
             ok = g[g.status == "ok"]
             if ok.empty:
                 continue
             penalty = FAILURE_PENALTY * float(ok[col].max())
-            for m, gm in g.groupby("method"):
-                okm = gm[gm.status == "ok"]
-                per_method[m].append(float(okm[col].median()) if not okm.empty else penalty)
-        sgm[col] = normalised_sgm({m: v for m, v in per_method.items() if v}, shift)
-    for m in methods:
-        g = default[(default.method == m) & (default.status != "skipped")]
-        rate = (g.status == "ok").mean() if len(g) else float("nan")
-        collision_free = ((g.status == "ok") & (g.collisions == 0)).mean() if len(g) else float("nan")
-        rows.append([m, f"{len(g)}", f"{100 * rate:.0f}%", f"{100 * collision_free:.0f}%"]
-                    + [fmt(sgm[col].get(m, float("nan"))) for col, _, _ in SUMMARY_METRICS])
-    header = ["method", "cells", "success", "collision free"] + [f"{h} (SGM ratio)" for _, h, _ in SUMMARY_METRICS]
-    return Table("Summary across scenes (default parameters): shifted geometric mean normalised to the best "
-                 f"(1.0 = best; a failed cell counts at {FAILURE_PENALTY:g} × the worst successful value on its "
-                 "scene; shifts: 1 µm, 1e-3 rad/s, 1e-3 rad/s², 1 µs)", header, rows)
+            for label, gl in g.groupby("label"):
+                okl = gl[gl.status == "ok"]
+                per_label[label].append(float(okl[col].median()) if not okl.empty else penalty)
+        sgm[col] = normalised_sgm({k: v for k, v in per_label.items() if v}, shift)
+    rows = []
+    for label in labels:
+        g = ran[ran.label == label]
+        ok = g.status == "ok"
+        rows.append([label, str(g.scene.nunique()), str(len(g)), f"{100 * ok.mean():.0f}%",
+                     f"{100 * (ok & (g.collisions == 0)).mean():.0f}%"]
+                    + [fmt(sgm[col].get(label, float("nan"))) for col, _, _ in SUMMARY_METRICS])
+    header = ["method", "scenes", "cells", "success", "collision free"] + [
+        f"{h} (SGM ratio)" for _, h, _ in SUMMARY_METRICS]
+    return Table("Summary across scenes, per method and parameters over the scenes it ran: shifted geometric "
+                 f"mean normalised to the best (1.0 = best; a failed cell counts at {FAILURE_PENALTY:g} × the worst "
+                 "successful value on its scene; shifts: 1 µm, 1e-3 rad/s, 1e-3 rad/s², 1 µs)", header, rows)
 
 
 def header_table(view: ResultsView, cells: pd.DataFrame) -> Table:
