@@ -28,12 +28,17 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _stepwise_series(view: ResultsView, scene: str):
+    """The series of the scene's default stepwise cell, or None if it is missing or not ok."""
+    cell = view.ok_cell(scene, "stepwise")
+    return None if cell is None else view.series(cell.key)
+
+
 def configurations(view: ResultsView, scene: str, out: Path, title: str) -> Path | None:
     """Links drawn at every sample with the obstacle (Figs 6, 9, 14)."""
-    cell = view.ok_cell(scene, "stepwise")
-    if cell is None:
+    series = _stepwise_series(view, scene)
+    if series is None:
         return None
-    series = view.series(cell.key)
     problem = load_problem(scene)
     scale, unit = problem.scene.scale, problem.scene.unit
     fig, ax = plt.subplots(figsize=(6, 6))
@@ -54,10 +59,9 @@ def configurations(view: ResultsView, scene: str, out: Path, title: str) -> Path
 
 def joint_angles(view: ResultsView, scene: str, out: Path) -> Path | None:
     """Joint angles over time (Fig. 7)."""
-    cell = view.ok_cell(scene, "stepwise")
-    if cell is None:
+    s = _stepwise_series(view, scene)
+    if s is None:
         return None
-    s = view.series(cell.key)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     for j in range(s.q.shape[1]):
         ax.plot(s.t, np.degrees(s.q[:, j]), "-o", ms=3, label=f"θ{j + 1}")
@@ -71,10 +75,9 @@ def joint_angles(view: ResultsView, scene: str, out: Path) -> Path | None:
 
 def dmin_and_h(view: ResultsView, scene: str, out: Path) -> Path | None:
     """d_min and H_v over time (Fig. 8)."""
-    cell = view.ok_cell(scene, "stepwise")
-    if cell is None:
+    s = _stepwise_series(view, scene)
+    if s is None:
         return None
-    s = view.series(cell.key)
     problem = load_problem(scene)
     scale, unit = problem.scene.scale, problem.scene.unit
     fig, ax = plt.subplots(figsize=(6, 3.5))
