@@ -6,11 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from bench.errors import RedbenchError
+from redbench.errors import RedbenchError
 
 
 def _cmd_scenes(args: argparse.Namespace) -> int:
-    from bench.scene import read_scene, scene_names
+    from redbench.problem.scene import read_scene, scene_names
 
     for name in scene_names():
         scene = read_scene(name)
@@ -19,8 +19,8 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from bench.problem import load_problem
-    from bench.show import describe, plot_scene
+    from redbench.problem.problem import load_problem
+    from redbench.reporting.show import describe, plot_scene
 
     problem = load_problem(args.scene)
     print(describe(problem))
@@ -34,13 +34,13 @@ def _cmd_list(args: argparse.Namespace) -> int:
     if args.what == "scenes":
         return _cmd_scenes(args)
     if args.what == "matrices":
-        from bench.matrix import load_matrix, matrix_names
+        from redbench.running.matrix import load_matrix, matrix_names
 
         for name in matrix_names():
             matrix = load_matrix(name)
             print(f"{name:<12} {len(matrix.cells):>5} cells  {matrix.description}")
         return 0
-    from bench.registry import discover, load_plugin_file
+    from redbench.method.registry import discover, load_plugin_file
 
     methods, unavailable = discover()
     for plugin in args.plugin or []:
@@ -57,9 +57,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from bench.export import cells_frame, summary_table
-    from bench.matrix import load_matrix
-    from bench.runner import run_matrix
+    from redbench.running.export import cells_frame, summary_table
+    from redbench.running.matrix import load_matrix
+    from redbench.running.runner import run_matrix
 
     matrix = load_matrix(args.matrix, only=args.only)
     out = Path(args.out) if args.out else Path("results") / matrix.name
@@ -73,7 +73,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from bench.export import export
+    from redbench.running.export import export
 
     if not args.csv and not args.parquet:
         raise RedbenchError("export: give --csv FILE and/or --parquet FILE")
@@ -83,7 +83,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from bench.report import build_report
+    from redbench.reporting.report import build_report
 
     md, html = build_report(args.dir)
     print(f"wrote {md} and {html}")
@@ -91,7 +91,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from bench.compare import compare, describe
+    from redbench.reporting.compare import compare, describe
 
     result = compare(args.a, args.b, threshold=args.threshold, timing=args.timing)
     print(describe(result, args.threshold))

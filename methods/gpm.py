@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from bench.errors import MethodFailure
-from bench.method import Param
-from methods.common import (
+from redbench.errors import MethodFailure
+from redbench.method.interface import Param
+from redbench.method.toolkit import (
     VelocityMethod,
     clip_to_limits,
     criterion_gradient,

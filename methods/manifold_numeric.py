@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from methods.common import task_error
-from robots.base import ManifoldPoint
+from redbench.method.toolkit import task_error
+from redbench.robots.base import ManifoldPoint
 
 
 class NumericManifold:

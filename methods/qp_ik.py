@@ -20,10 +20,10 @@ import numpy as np
 import qpsolvers
 import scipy.sparse
 
-from bench.errors import MethodFailure, ParameterError
-from bench.method import Param, Requirements
-from methods.common import VelocityMethod, task_difference, task_error
-from methods.gpm import PERIOD
+from redbench.errors import MethodFailure, ParameterError
+from redbench.method.interface import Param, Requirements
+from redbench.method.toolkit import VelocityMethod, task_difference, task_error
+from redbench.methods.gpm import PERIOD
 
 INACTIVE = 1e20
 TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "raise_error": False,

@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from bench.errors import MethodFailure
-from bench.method import Method, Param
-from methods.common import criterion_gradient
-from methods.manifold_numeric import NumericManifold
+from redbench.errors import MethodFailure
+from redbench.method.interface import Method, Param
+from redbench.method.toolkit import criterion_gradient
+from redbench.methods.manifold_numeric import NumericManifold
 
 INTERVAL_MARGIN = 1e-12
 MAX_HALVINGS = 30

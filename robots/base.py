@@ -20,7 +20,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 import pinocchio as pin
 
-from bench.errors import UnknownNameError
+from redbench.errors import UnknownNameError
 
 TASK_SPACES = ("xy", "xyz", "pose")
 _TASK_ROWS = {"xy": slice(0, 2), "xyz": slice(0, 3), "pose": slice(0, 6)}

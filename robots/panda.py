@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from robots.base import Robot
+from redbench.robots.base import Robot
 
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from robots.base import Interval, ManifoldPoint, Robot, segment_capsule
-from robots.planar_geometry import wrap_angle
+from redbench.robots.base import Interval, ManifoldPoint, Robot, segment_capsule
+from redbench.robots.planar_geometry import wrap_angle
 
 URDF = Path(__file__).parent / "urdf" / "planar3r.urdf"
 LINK_LENGTHS_M = (0.1, 0.1, 0.1)

@@ -5,9 +5,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import cache
 
-from bench.errors import UnknownNameError
-from robots import panda, planar3r, window
-from robots.base import Robot
+from redbench.errors import UnknownNameError
+from redbench.robots import panda, planar3r, window
+from redbench.robots.base import Robot
 
 _BUILDERS: dict[str, Callable[[], Robot]] = {
     "planar3r": planar3r.build,

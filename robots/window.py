@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from robots.base import Interval, ManifoldPoint, Robot, segment_capsule
-from robots.planar_geometry import clipped_acos, wrap_angle
+from redbench.robots.base import Interval, ManifoldPoint, Robot, segment_capsule
+from redbench.robots.planar_geometry import clipped_acos, wrap_angle
 
 URDF = Path(__file__).parent / "urdf" / "window_manipulator.urdf"
 ARM_LENGTH_M = 0.6

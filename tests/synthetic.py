@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.cell import CellResult
-from bench.matrix import Cell, cell_key
-from bench.metrics import Series, compute_metrics
-from bench.store import Store
+from redbench.running.cell import CellResult
+from redbench.running.matrix import Cell, cell_key
+from redbench.running.metrics import Series, compute_metrics
+from redbench.running.store import Store
 
 
 @dataclass

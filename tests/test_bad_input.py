@@ -4,10 +4,10 @@ from pathlib import Path
 
 import pytest
 
-from bench.errors import InfeasibleProblemError, RedbenchError, SceneFileError, UnknownNameError
-from bench.problem import load_problem
-from bench.scene import SCENES_DIR
-from robots import load_robot
+from redbench.errors import InfeasibleProblemError, RedbenchError, SceneFileError, UnknownNameError
+from redbench.problem.problem import load_problem
+from redbench.problem.scene import SCENES_DIR
+from redbench.robots import load_robot
 
 S1 = (SCENES_DIR / "paper-s1.toml").read_text()
 

@@ -1,7 +1,7 @@
 import subprocess
 import sys
 
-from bench.cli import main
+from redbench.cli import main
 
 
 def test_scenes_lists_every_scene(capsys):
@@ -22,6 +22,6 @@ def test_show_prints_task_point_and_dmin_in_scene_units(capsys, tmp_path):
 
 
 def test_show_unknown_scene_exits_2_with_known_names():
-    proc = subprocess.run([sys.executable, "-m", "bench.cli", "show", "nope"], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "redbench.cli", "show", "nope"], capture_output=True, text=True)
     assert proc.returncode == 2
     assert "unknown scene 'nope'; known:" in proc.stderr and "paper-s1" in proc.stderr

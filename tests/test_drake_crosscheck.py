@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robots import load_robot
+from redbench.robots import load_robot
 
 pydrake = pytest.importorskip("pydrake")
 from pydrake.multibody.parsing import Parser  # noqa: E402

@@ -2,9 +2,9 @@ import shutil
 
 import pytest
 
-from bench.errors import MatrixFileError
-from bench.matrix import cell_key, load_matrix
-from bench.scene import SCENES_DIR
+from redbench.errors import MatrixFileError
+from redbench.running.matrix import cell_key, load_matrix
+from redbench.problem.scene import SCENES_DIR
 
 
 def write_matrix(tmp_path, text, name="m.toml"):

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from bench.errors import MethodFailure, ParameterError
-from bench.problem import load_problem
-from bench.registry import discover, make_method
-from bench.simulate import simulate
-from bench.testing import check_method
+from redbench.errors import MethodFailure, ParameterError
+from redbench.problem.problem import load_problem
+from redbench.method.registry import discover, make_method
+from redbench.running.simulate import simulate
+from redbench.running.conformance import check_method
 from tests.handcalc import central_difference, fk_3r_joints, fk_window_joints, point_segment_distance
 
 PLANAR_FK = {"planar3r": lambda q: fk_3r_joints(q), "window-manipulator": lambda q: fk_window_joints(q)[1:]}

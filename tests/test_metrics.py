@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from bench.metrics import Series, compute_metrics
+from redbench.running.metrics import Series, compute_metrics
 
 
 def series(q, t, target=None, end=None, dmin=None, clear=None, contacts=None, step_s=None):

@@ -6,15 +6,15 @@ import textwrap
 
 import numpy as np
 
-from bench.cli import main
-from bench.problem import load_problem
-from bench.registry import discover, get_method, load_plugin_file, make_method
-from bench.simulate import simulate
-from bench.testing import check_method
+from redbench.cli import main
+from redbench.problem.problem import load_problem
+from redbench.method.registry import discover, get_method, load_plugin_file, make_method
+from redbench.running.simulate import simulate
+from redbench.running.conformance import check_method
 
 PLUGIN = textwrap.dedent('''
     import numpy as np
-    from bench.method import Method, Param
+    from redbench.method.interface import Method, Param
 
     class DampedLeastSquares(Method):
         """q ← q + Jᵀ(JJᵀ + λ²I)⁻¹ e, e = target − x(q): one step per sample."""

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from robots import load_robot
+from redbench.robots import load_robot
 from tests.handcalc import fk_3r_joints, fk_window_joints
 
 S1_Q0 = np.array([math.pi / 6, math.pi / 6, math.pi / 2])

@@ -12,11 +12,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from bench.export import cells_frame, export
-from bench.matrix import load_matrix
-from bench.metrics import TIMING_COLUMNS
-from bench.runner import run_matrix
-from bench.store import Store
+from redbench.running.export import cells_frame, export
+from redbench.running.matrix import load_matrix
+from redbench.running.metrics import TIMING_COLUMNS
+from redbench.running.runner import run_matrix
+from redbench.running.store import Store
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -78,8 +78,8 @@ def test_rerun_skips_finished_cells_and_export_writes_every_column(tmp_path):
 PLUGIN = textwrap.dedent('''
     import time
     import numpy as np
-    from bench.errors import MethodFailure
-    from bench.method import Method, Param
+    from redbench.errors import MethodFailure
+    from redbench.method.interface import Method, Param
 
     class _Base(Method):
         def reset(self, problem, q0):
@@ -161,7 +161,7 @@ def test_sigkill_part_way_then_resume_stores_every_cell_once(tmp_path):
     (tmp_path / "kill.toml").write_text(KILL)
     out = tmp_path / "out"
     db = out / "results.sqlite"
-    cmd = [sys.executable, "-m", "bench.cli", "run", str(tmp_path / "kill.toml"), "--out", str(out)]
+    cmd = [sys.executable, "-m", "redbench.cli", "run", str(tmp_path / "kill.toml"), "--out", str(out)]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
     while _count(db) < 3 and time.time() < deadline and proc.poll() is None:
@@ -188,7 +188,7 @@ def test_ctrl_c_stops_cleanly_with_finished_cells_stored(tmp_path, workers):
     (tmp_path / "kill.toml").write_text(KILL)
     out = tmp_path / "out"
     db = out / "results.sqlite"
-    cmd = [sys.executable, "-m", "bench.cli", "run", str(tmp_path / "kill.toml"), "--out", str(out),
+    cmd = [sys.executable, "-m", "redbench.cli", "run", str(tmp_path / "kill.toml"), "--out", str(out),
            "--workers", workers]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)

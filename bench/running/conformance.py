@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bench.method import Method
-from bench.simulate import Trajectory, simulate
+from redbench.method.interface import Method
+from redbench.running.simulate import Trajectory, simulate
 
 
 def _problem_fingerprint(problem) -> tuple:

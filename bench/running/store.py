@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.cell import CellResult
-from bench.matrix import Cell, canonical_params
-from bench.metrics import Series
+from redbench.running.cell import CellResult
+from redbench.running.matrix import Cell, canonical_params
+from redbench.running.metrics import Series
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (

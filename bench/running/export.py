@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from bench.errors import RedbenchError
-from bench.metrics import METRIC_COLUMNS
-from bench.store import Store
+from redbench.errors import RedbenchError
+from redbench.running.metrics import METRIC_COLUMNS
+from redbench.running.store import Store
 
 ID_COLUMNS = ("scene", "method", "params", "repeat", "status", "message")
 

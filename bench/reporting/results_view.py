@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from bench.errors import RedbenchError
-from bench.metrics import METRIC_COLUMNS, Series
-from bench.store import Store
+from redbench.errors import RedbenchError
+from redbench.running.metrics import METRIC_COLUMNS, Series
+from redbench.running.store import Store
 
 
 class ResultsView:

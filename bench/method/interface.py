@@ -1,7 +1,7 @@
 """The interface every method implements, built-in or plugin.
 
 A method is configured with its parameters (validated at construction), handed a
-:class:`~bench.problem.Problem` and q0 once (``reset``), then asked step by step for the next
+:class:`~redbench.problem.problem.Problem` and q0 once (``reset``), then asked step by step for the next
 configuration given the next path sample (``step(target, t, dt)``). It returns a
 configuration only: the harness measures error and time.
 """
@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from bench.errors import ParameterError
+from redbench.errors import ParameterError
 
 
 @dataclass(frozen=True)

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from bench import figures
-from bench.claims import evaluate_claims
-from bench.document import Document, Figure, Heading, Paragraph, Table
-from bench.results_view import ResultsView
-from bench.sgm import normalised_sgm
+from redbench.reporting import figures
+from redbench.reporting.claims import evaluate_claims
+from redbench.reporting.document import Document, Figure, Heading, Paragraph, Table
+from redbench.reporting.results_view import ResultsView
+from redbench.reporting.sgm import normalised_sgm
 
 # (column, header, scale to the shown unit, lower is better)
 SCENE_COLUMNS = (

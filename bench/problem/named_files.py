@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bench.errors import InputFileError, UnknownNameError
+from redbench.errors import InputFileError, UnknownNameError
 
 
 def toml_names(directory: Path) -> list[str]:

@@ -30,12 +30,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bench.errors import MatrixFileError, UnknownNameError
-from bench.named_files import resolve_named_file, toml_names
-from bench.scene import resolve_scene_path, scene_names
-from bench.version import code_version
+from redbench.errors import MatrixFileError, UnknownNameError
+from redbench.problem.named_files import resolve_named_file, toml_names
+from redbench.problem.scene import resolve_scene_path, scene_names
+from redbench.running.version import code_version
 
-MATRICES_DIR = Path(__file__).resolve().parent / "matrices"
+MATRICES_DIR = Path(__file__).resolve().parent.parent / "matrices"
 _TOP = {"name", "description", "repeats", "timing_repeats", "groups", "filters", "plugins"}
 _GROUP = {"scenes", "methods", "params"}
 
@@ -106,7 +106,7 @@ def _expand_grid(path: Path, key: str, grid: dict[str, Any]) -> list[dict[str, A
 
 def load_matrix(name_or_path: str | Path, only: str | None = None) -> Matrix:
     """Read a matrix file and expand it into cells (validated names, keys computed)."""
-    from bench.registry import discover, load_plugin_file
+    from redbench.method.registry import discover, load_plugin_file
 
     path = resolve_matrix_path(name_or_path)
     try:

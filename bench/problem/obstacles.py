@@ -11,7 +11,7 @@ from __future__ import annotations
 import coal
 import pinocchio as pin
 
-from bench.scene import ObstacleSpec
+from redbench.problem.scene import ObstacleSpec
 
 
 def obstacle_shape(spec: ObstacleSpec) -> coal.CollisionGeometry:

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bench.method import Method
-from bench.path import PathSamples
+from redbench.method.interface import Method
+from redbench.problem.path import PathSamples
 
 
 @dataclass

@@ -17,6 +17,7 @@ Every malformed key raises :class:`SceneFileError` naming the file and the key.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import re
 import tomllib
@@ -26,10 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from bench.errors import SceneFileError
-from bench.named_files import resolve_named_file, toml_names
+from redbench.errors import SceneFileError
+from redbench.problem.named_files import resolve_named_file, toml_names
 
-SCENES_DIR = Path(__file__).resolve().parent.parent / "robots" / "scenes"
+# The robots package holds the scene files (``robots/scenes/`` in a checkout, ``redbench/robots/scenes/`` in a
+# wheel); find_spec locates it without importing it.
+SCENES_DIR = Path(importlib.util.find_spec("redbench.robots").origin).resolve().parent / "scenes"
 UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
 SHAPES = ("circle", "sphere", "cylinder", "box", "point")
 SEGMENT_TYPES = ("line", "arc")

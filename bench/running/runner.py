@@ -16,10 +16,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
-from bench.cell import CellResult, run_cell
-from bench.matrix import Cell, Matrix
-from bench.store import Store
-from bench.version import environment
+from redbench.running.cell import CellResult, run_cell
+from redbench.running.matrix import Cell, Matrix
+from redbench.running.store import Store
+from redbench.running.version import environment
 
 EXECUTORS = ("local", "dask")
 RERUN = ("failed", "all")

@@ -13,8 +13,8 @@ import sys
 from importlib.metadata import entry_points
 from pathlib import Path
 
-from bench.errors import RedbenchError, UnknownNameError
-from bench.method import Method
+from redbench.errors import RedbenchError, UnknownNameError
+from redbench.method.interface import Method
 
 GROUP = "redbench.methods"
 

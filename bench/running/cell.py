@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bench.errors import MethodFailure, RedbenchError
-from bench.matrix import Cell
-from bench.metrics import Series, compute_metrics
+from redbench.errors import MethodFailure, RedbenchError
+from redbench.running.matrix import Cell
+from redbench.running.metrics import Series, compute_metrics
 
 
 class CellTimeout(RedbenchError):
@@ -37,7 +37,7 @@ class CellResult:
 
 
 def _simulate_with_deadline(problem, method, deadline: float | None):
-    from bench.simulate import simulate
+    from redbench.running.simulate import simulate
 
     if deadline is None:
         return simulate(problem, method)
@@ -72,8 +72,8 @@ def harness_series(problem, trajectory, step_s: np.ndarray) -> Series:
 
 def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
     """Run one cell to a :class:`CellResult`; never raises for a method's failure."""
-    from bench.problem import load_problem
-    from bench.registry import load_plugin_file, make_method
+    from redbench.problem.problem import load_problem
+    from redbench.method.registry import load_plugin_file, make_method
 
     start = time.monotonic()
     deadline = start + timeout if timeout else None

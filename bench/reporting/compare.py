@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from bench.export import cells_frame
-from bench.metrics import METRIC_COLUMNS, TIMING_COLUMNS
+from redbench.running.export import cells_frame
+from redbench.running.metrics import METRIC_COLUMNS, TIMING_COLUMNS
 
 MATCH = ["scene", "method", "params", "repeat"]
 HIGHER_IS_BETTER = {"min_clearance_m", "min_dmin_m"}

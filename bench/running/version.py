@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import os
 import platform
 import subprocess
@@ -10,22 +11,35 @@ from functools import cache
 from importlib import metadata
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-CODE_DIRS = ("bench", "methods", "robots")
+# The packages whose source keys results, most specific first: in a checkout they are three
+# folders (bench/, methods/, robots/), in a wheel robots/ and methods/ sit inside redbench/.
+CODE_PACKAGES = ("redbench.robots", "redbench.methods", "redbench")
 CODE_SUFFIXES = (".py", ".urdf")
 LIBRARIES = ("redbench", "pin", "coal", "example-robot-data", "numpy", "scipy", "pandas", "qpsolvers", "osqp",
              "daqp", "quadprog", "dask", "distributed")
 
 
+def _package_dir(name: str) -> Path:
+    return Path(importlib.util.find_spec(name).origin).resolve().parent
+
+
+ROOT = _package_dir("redbench").parent  # the checkout (for git), or site-packages in a wheel install
+
+
 @cache
 def code_version() -> str:
-    """sha256 (first 16 hex digits) of the suite's source (``*.py``, ``*.urdf`` under bench/,
-    methods/, robots/): a change of code gives new cell keys, so stale results never mix."""
+    """sha256 (first 16 hex digits) of the suite's source (``*.py``, ``*.urdf`` of the packages
+    ``redbench``, ``redbench.methods`` and ``redbench.robots``), each file named by its package and
+    relative path so a checkout and a wheel of the same source agree: a change of code gives new
+    cell keys, so stale results never mix."""
     digest = hashlib.sha256()
-    for directory in CODE_DIRS:
-        for path in sorted((ROOT / directory).rglob("*")):
-            if path.suffix in CODE_SUFFIXES and "__pycache__" not in path.parts:
-                digest.update(str(path.relative_to(ROOT)).encode())
+    seen: set[Path] = set()
+    for package in CODE_PACKAGES:
+        base = _package_dir(package)
+        for path in sorted(base.rglob("*")):
+            if path.suffix in CODE_SUFFIXES and "__pycache__" not in path.parts and path not in seen:
+                seen.add(path)
+                digest.update(f"{package}/{path.relative_to(base).as_posix()}".encode())
                 digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from bench.errors import MethodFailure
-from bench.method import Method
+from redbench.errors import MethodFailure
+from redbench.method.interface import Method
 
 
 def right_pseudo_inverse(J: np.ndarray) -> np.ndarray:

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bench.metrics import joint_velocities
-from bench.results_view import ResultsView
+from redbench.running.metrics import joint_velocities
+from redbench.reporting.results_view import ResultsView
 
 HOLDS, FAILS, MISSING = "holds", "does not hold", "not measured"
 MACHINE_PRECISION_M = 1e-12  # 1e-9 mm

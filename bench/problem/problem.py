@@ -15,13 +15,13 @@ from pathlib import Path as FilePath
 import numpy as np
 import pinocchio as pin
 
-from bench.criterion import Criterion
-from bench.distances import DistanceEvaluator, DistanceModel
-from bench.errors import InfeasibleProblemError, SceneFileError, UnknownNameError
-from bench.obstacles import build_scene_geometry
-from bench.path import Arc, Line, Path, PathSamples
-from bench.scene import SceneSpec, read_scene
-from robots import Robot, load_robot
+from redbench.problem.criterion import Criterion
+from redbench.problem.distances import DistanceEvaluator, DistanceModel
+from redbench.errors import InfeasibleProblemError, SceneFileError, UnknownNameError
+from redbench.problem.obstacles import build_scene_geometry
+from redbench.problem.path import Arc, Line, Path, PathSamples
+from redbench.problem.scene import SceneSpec, read_scene
+from redbench.robots import Robot, load_robot
 
 REACH_CHECK_SAMPLES = 400
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.problem import Problem
+from redbench.problem.problem import Problem
 
 
 def describe(problem: Problem) -> str:
@@ -55,7 +55,7 @@ def plot_scene(problem: Problem, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from bench.drawing import draw_obstacles
+    from redbench.reporting.drawing import draw_obstacles
 
     s, scale = problem.scene, problem.scene.scale
     robot = problem.robot
