@@ -40,9 +40,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
             matrix = load_matrix(name)
             print(f"{name:<12} {len(matrix.cells):>5} cells  {matrix.description}")
         return 0
-    from redbench.method.registry import discover, load_plugin_file
+    from redbench.method.registry import discover_methods, load_plugin_file
 
-    methods, unavailable = discover()
+    methods, unavailable = discover_methods()
     for plugin in args.plugin or []:
         methods.update(load_plugin_file(plugin))
     for name in sorted(set(methods) | set(unavailable)):
@@ -61,7 +61,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from redbench.running.matrix import load_matrix
     from redbench.running.runner import run_matrix
 
-    matrix = load_matrix(args.matrix, only=args.only)
+    matrix = load_matrix(args.matrix, only=args.only, extra_plugins=tuple(args.plugin or ()))
     out = Path(args.out) if args.out else Path("results") / matrix.name
     print(f"matrix {matrix.name}: {len(matrix.cells)} cells -> {out}/results.sqlite", file=sys.stderr)
     summary = run_matrix(matrix, out, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
@@ -121,6 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--only", metavar="PATTERN", help="run only cells whose id matches (glob or substring)")
     run.add_argument("--rerun", choices=("failed", "all"), help="rerun stored cells: the non-ok ones, or all")
     run.add_argument("--timeout", type=float, metavar="SECONDS", help="time limit per cell")
+    run.add_argument("--plugin", action="append", metavar="FILE.py",
+                     help="also load methods from this file (repeatable; as the matrix's plugins key)")
     run.set_defaults(func=_cmd_run)
     exp = sub.add_parser("export", help="write one row per cell to CSV and/or Parquet")
     exp.add_argument("dir", help="results directory")

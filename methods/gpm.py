@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from redbench.errors import MethodFailure
-from redbench.method.interface import Param
+from redbench.method.interface import PERIOD_PARAM, Param
 from redbench.method.toolkit import (
     VelocityMethod,
     clip_to_limits,
@@ -32,10 +32,6 @@ from redbench.method.toolkit import (
 )
 
 NULL_EPS = 1e-12
-
-PERIOD = Param("period", float, None, "s", "sampling period (None: the scene's samples)", low=1e-6,
-               optional=True)
-
 
 class _GPMBase(VelocityMethod):
     def reset(self, problem, q0: np.ndarray) -> None:
@@ -78,7 +74,7 @@ class ClassicGPM(_GPMBase):
         Param("k", float, -5e-4, "rad²/s per unit of H (≤ 0 descends H_v)", "null-space gain"),
         Param("feedback", float, 0.0, "1/s", "CLIK gain K on the task error (0: open loop, as the paper)",
               low=0.0),
-        PERIOD,
+        PERIOD_PARAM,
     )
 
     def null_gain(self, task_term, projected) -> float:
@@ -91,7 +87,7 @@ class AdaptiveGPM(_GPMBase):
     params = (
         Param("psi", float, -1.0, "", "adjustment coefficient ψ of Eq. 1", low=-1.0, high=-0.2),
         Param("feedback", float, 0.0, "1/s", "CLIK gain K on the task error (0: open loop)", low=0.0),
-        PERIOD,
+        PERIOD_PARAM,
     )
 
     def null_gain(self, task_term: np.ndarray, projected: np.ndarray) -> float:
@@ -109,7 +105,7 @@ class ImprovedGPM(AdaptiveGPM):
         Param("psi", float, -1.0, "", "adjustment coefficient ψ of Eq. 1", low=-1.0, high=-0.2),
         Param("tolerance", float, 1e-4, "m", "end-point precision per sample (0.1 mm in §5)", low=1e-14),
         Param("max_iterations", int, 50, "", "iteration cap per sample (reaching it fails the run)", low=1),
-        PERIOD,
+        PERIOD_PARAM,
     )
 
     def step(self, target, t: float, dt: float) -> np.ndarray:

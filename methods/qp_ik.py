@@ -21,9 +21,8 @@ import qpsolvers
 import scipy.sparse
 
 from redbench.errors import MethodFailure, ParameterError
-from redbench.method.interface import Param, Requirements
+from redbench.method.interface import PERIOD_PARAM, Param, Requirements
 from redbench.method.toolkit import VelocityMethod, task_difference, task_error
-from redbench.methods.gpm import PERIOD
 
 INACTIVE = 1e20
 TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "raise_error": False,
@@ -41,7 +40,7 @@ class QPIK(VelocityMethod):
         Param("d_influence", float, 0.02, "m", "d_i: the damper acts below this clearance", low=0.0),
         Param("d_safety", float, 0.0002, "m", "d_s: clearance the damper keeps", low=0.0),
         Param("xi", float, 0.5, "m/s", "ξ: damper speed gain", low=0.0),
-        PERIOD,
+        PERIOD_PARAM,
     )
 
     def __init__(self, **params):

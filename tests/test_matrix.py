@@ -3,8 +3,8 @@ import shutil
 import pytest
 
 from redbench.errors import MatrixFileError
-from redbench.running.matrix import cell_key, load_matrix
 from redbench.problem.scene import SCENES_DIR
+from redbench.running.matrix import cell_key, load_matrix
 
 
 def write_matrix(tmp_path, text, name="m.toml"):

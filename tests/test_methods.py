@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from redbench.errors import MethodFailure, ParameterError
+from redbench.method.registry import discover_methods, make_method
 from redbench.problem.problem import load_problem
-from redbench.method.registry import discover, make_method
-from redbench.running.simulate import simulate
 from redbench.running.conformance import check_method
+from redbench.running.simulate import simulate
 from tests.handcalc import central_difference, fk_3r_joints, fk_window_joints, point_segment_distance
 
 PLANAR_FK = {"planar3r": lambda q: fk_3r_joints(q), "window-manipulator": lambda q: fk_window_joints(q)[1:]}
@@ -196,7 +196,7 @@ SCENES = ["paper-s1", "paper-s2", "paper-s2-lambda40", "paper-gpm", "paper-timin
 @pytest.mark.parametrize("scene", SCENES)
 def test_every_method_passes_the_conformance_kit_on_every_scene_it_can_run(scene):
     problem = load_problem(scene)
-    methods, unavailable = discover()
+    methods, unavailable = discover_methods()
     assert {"stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp"} <= set(methods), unavailable
     for name, cls in sorted(methods.items()):
         if cls.cannot_run(problem):

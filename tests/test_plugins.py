@@ -7,10 +7,10 @@ import textwrap
 import numpy as np
 
 from redbench.cli import main
+from redbench.method.registry import discover_methods, get_method, load_plugin_file, make_method
 from redbench.problem.problem import load_problem
-from redbench.method.registry import discover, get_method, load_plugin_file, make_method
-from redbench.running.simulate import simulate
 from redbench.running.conformance import check_method
+from redbench.running.simulate import simulate
 
 PLUGIN = textwrap.dedent('''
     import numpy as np
@@ -57,7 +57,7 @@ def test_plugin_by_entry_point(tmp_path, monkeypatch):
     (dist / "entry_points.txt").write_text("[redbench.methods]\ntiny-dls = tiny_dls_plugin:DampedLeastSquares\n"
                                            "broken = tiny_dls_plugin:DoesNotExist\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    methods, unavailable = discover()
+    methods, unavailable = discover_methods()
     assert "tiny-dls" in methods and "stepwise" in methods
     assert "broken" in unavailable and "DoesNotExist" in unavailable["broken"]
     problem = load_problem("paper-s1")

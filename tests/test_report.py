@@ -8,16 +8,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from redbench.reporting.claims import FAILS, HOLDS, MISSING, evaluate_claims
 from redbench.cli import main
+from redbench.reporting.claims import FAILS, HOLDS, MISSING, evaluate_claims
 from redbench.reporting.compare import compare
+from redbench.reporting.report import build_report
+from redbench.reporting.results_view import ResultsView
+from redbench.reporting.sgm import normalised_sgm, shifted_geometric_mean
 from redbench.running.export import export
 from redbench.running.matrix import load_matrix
 from redbench.running.metrics import TIMING_COLUMNS
-from redbench.reporting.report import build_report
-from redbench.reporting.results_view import ResultsView
 from redbench.running.runner import run_matrix
-from redbench.reporting.sgm import normalised_sgm, shifted_geometric_mean
 from tests.synthetic import make_series, write_store
 
 RAMP = np.linspace(0, 1, 11)[:, None] * np.array([[0.1, 0.2, 0.3]])

@@ -17,10 +17,23 @@ import numpy as np
 
 from redbench.errors import ParameterError
 
+__all__ = ["PERIOD_PARAM", "Method", "Param", "Requirements"]
+
 
 @dataclass(frozen=True)
 class Param:
-    """A method parameter: type (float, int, str, bool), default, unit and valid range."""
+    """A method parameter: type (float, int, str, bool), default, unit and valid range.
+
+    Attributes:
+        name: the key in ``method.p`` and in a matrix's ``[groups.params.METHOD]``.
+        type: ``float`` (an int is accepted and converted), ``int``, ``str`` or ``bool``.
+        default: the value used when neither the scene nor the matrix sets one.
+        unit: shown by ``redbench list methods`` (SI: m, rad, s).
+        doc: one line for ``redbench list methods``.
+        low, high: inclusive bounds (None: unbounded).
+        choices: the valid values of a ``str`` parameter (None: any).
+        optional: None is a valid value.
+    """
 
     name: str
     type: type
@@ -55,9 +68,24 @@ class Param:
         return f"{self.name} = {self.default!r}{unit}{rng}{ch}: {self.doc}"
 
 
+PERIOD_PARAM = Param("period", float, None, "s", "sampling period (None: the scene's samples)", low=1e-6,
+                     optional=True)
+"""Declare this in ``params`` to let a matrix run the method at its own sampling period: the
+harness then resamples the path at ``period`` seconds (``Problem.samples_at``), steps the method
+at those samples with ``dt = period`` and measures it there. Without it, or with None, the method
+is stepped at the scene's own samples."""
+
+
 @dataclass(frozen=True)
 class Requirements:
-    """What a method needs to run on a problem."""
+    """What a method needs to run on a problem; ``Method.cannot_run`` checks it and the runner
+    stores a cell that cannot run as ``skipped`` with the reason.
+
+    Attributes:
+        analytic_manifold: needs ``problem.robot.manifold(problem.task_space)`` (paper §3.1, §4).
+        task_spaces: the task spaces it can track (``"xy"``, ``"xyz"``, ``"pose"``); None: all.
+        dependencies: importable module names (optional dependencies such as ``"pink"``).
+    """
 
     analytic_manifold: bool = False
     task_spaces: tuple[str, ...] | None = None
@@ -65,7 +93,19 @@ class Requirements:
 
 
 class Method(ABC):
-    """Base class of all methods. Subclasses set ``name``, ``params`` and ``requires``."""
+    """Base class of all methods. Subclasses set ``name``, ``params`` and ``requires``.
+
+    Class attributes:
+        name: the registry name (``redbench list methods``, matrices, the store).
+        summary: one line shown by ``redbench list methods`` and in reports.
+        params: the parameters, validated at construction into ``self.p`` (name → value).
+        requires: what the method needs (:class:`Requirements`).
+
+    The harness calls, per cell: ``Method(**params)``, ``cannot_run(problem)``,
+    ``reset(problem, q0)`` once, then ``step(target, t, dt)`` for every path sample after the
+    first, in order. A fresh instance is made for every run, so state kept on ``self`` between
+    steps is the method's own.
+    """
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
@@ -95,14 +135,22 @@ class Method(ABC):
 
     @property
     def period(self) -> float | None:
-        """The method's own sampling period (s), or None to use the scene's samples."""
+        """The method's own sampling period (s), or None to use the scene's samples: the value of
+        its ``period`` parameter (:data:`PERIOD_PARAM`) if it declares one."""
         return self.p.get("period")
 
     @abstractmethod
     def reset(self, problem, q0: np.ndarray) -> None:
-        """Start on ``problem`` from configuration ``q0`` (rad, m)."""
+        """Start on ``problem`` (a :class:`~redbench.problem.problem.Problem`) from configuration
+        ``q0`` (rad for revolute joints, m for prismatic ones; a copy, yours to keep).
+
+        The path starts at ``problem.target(problem.path.start)``, the task point at q0."""
 
     @abstractmethod
     def step(self, target, t: float, dt: float) -> np.ndarray:
-        """The next configuration, given the next target (task-space vector or ``pin.SE3``),
-        its time t (s) and the sampling period dt (s)."""
+        """The next configuration (shape ``(robot.nq,)``, rad/m), given the next target, its time
+        ``t`` (s) and the time since the previous sample ``dt`` (s).
+
+        ``target`` is ``problem.target(point)``: a numpy vector for the ``xy`` (2, m) and ``xyz``
+        (3, m) tasks, a ``pinocchio.SE3`` for ``pose``. Raise :class:`~redbench.errors.MethodFailure`
+        when no configuration can be given: the cell is stored as ``failed`` with the message."""

@@ -19,7 +19,7 @@ from redbench.method.interface import Method
 GROUP = "redbench.methods"
 
 
-def discover() -> tuple[dict[str, type[Method]], dict[str, str]]:
+def discover_methods() -> tuple[dict[str, type[Method]], dict[str, str]]:
     """``(methods, unavailable)``: name → class for those that load, name → reason otherwise."""
     methods: dict[str, type[Method]] = {}
     unavailable: dict[str, str] = {}
@@ -45,7 +45,11 @@ def load_plugin_file(path: str | Path) -> dict[str, type[Method]]:
     spec = importlib.util.spec_from_file_location(module_name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[module_name] = module
-    spec.loader.exec_module(module)
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:  # a plugin that cannot import is bad input, not a crash
+        sys.modules.pop(module_name, None)
+        raise RedbenchError(f"plugin file {path} cannot be imported: {type(exc).__name__}: {exc}") from None
     found = {cls.name: cls for _, cls in inspect.getmembers(module, inspect.isclass)
              if issubclass(cls, Method) and cls is not Method and cls.__module__ == module_name and cls.name}
     if not found:
@@ -55,7 +59,7 @@ def load_plugin_file(path: str | Path) -> dict[str, type[Method]]:
 
 def get_method(name: str, plugins: dict[str, type[Method]] | None = None) -> type[Method]:
     """The method class registered as ``name`` (entry points, then ``plugins``)."""
-    methods, unavailable = discover()
+    methods, unavailable = discover_methods()
     methods.update(plugins or {})
     if name in methods:
         return methods[name]

@@ -1,4 +1,12 @@
-"""Helpers shared by the velocity-level methods (SI units)."""
+"""Helpers for velocity-level methods (SI units), public as ``redbench.<name>``.
+
+Use them in a method that integrates a joint velocity ``q̇`` from the reference task velocity
+``ẋ = (x_{k+1} − x_k)/dt``: ``task_difference`` gives ``ẋ dt`` for any task space (including the
+``pose`` task's SE(3) targets), ``task_error`` the tracking error for feedback,
+``right_pseudo_inverse`` and ``null_projector`` the GPM's ``J⁺`` and ``N``, ``criterion_gradient``
+the paper's ``H_v`` and ``∇H_v`` (Eq. 5), ``clip_to_limits`` the joint position limits.
+:class:`VelocityMethod` keeps the state such a method needs.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +15,9 @@ import pinocchio as pin
 
 from redbench.errors import MethodFailure
 from redbench.method.interface import Method
+
+__all__ = ["VelocityMethod", "clip_to_limits", "criterion_gradient", "null_projector", "right_pseudo_inverse",
+           "task_difference", "task_error"]
 
 
 def right_pseudo_inverse(J: np.ndarray) -> np.ndarray:
@@ -41,19 +52,31 @@ def task_difference(problem, a, b) -> np.ndarray:
 
 
 def clip_to_limits(robot, q: np.ndarray) -> np.ndarray:
-    """q clipped to the joint position limits."""
+    """q clipped to the joint position limits ``[robot.q_lower, robot.q_upper]`` (rad, m)."""
     return np.minimum(np.maximum(q, robot.q_lower), robot.q_upper)
 
 
 def criterion_gradient(problem, evaluator, q: np.ndarray) -> tuple[float, np.ndarray]:
-    """``(H_v, ∇H_v)`` at q (Eq. 5 with the closest criterion pair's gradient)."""
+    """``(H_v, ∇H_v)`` at q: Eq. 5, ``H_v = k_p (d_min − λ)²`` where ``d_min ≤ λ`` (else 0) and
+    ``∇H_v = 2 k_p (d_min − λ) ∂d_min/∂q`` with the closest criterion pair's gradient (per rad or
+    m). ``evaluator`` is the method's own ``problem.distances()``."""
     d, grad_d = evaluator.d_min_and_gradient(q)
     return problem.criterion.value(d), problem.criterion.gradient(d, grad_d)
 
 
 class VelocityMethod(Method):
-    """Base of the velocity-level methods: keeps q, the previous target (for
-    ``ẋ = (x_{k+1} − x_k)/dt``), a private distance evaluator and Pinocchio data."""
+    """Base of the velocity-level methods. ``reset`` sets:
+
+    * ``self.problem``, ``self.robot``: what the method was handed;
+    * ``self.evaluator``: a private distance evaluator (``problem.distances()``);
+    * ``self.data``: private Pinocchio data for FK and Jacobians;
+    * ``self.q``: the current configuration (a float copy of q0);
+    * ``self.previous_target``: the target at the path's start, so the first
+      ``task_difference(problem, self.previous_target, target) / dt`` is the first ``ẋ``.
+
+    A subclass implements ``step``, updates ``self.q`` and ``self.previous_target`` and returns
+    a copy of ``self.q``.
+    """
 
     def reset(self, problem, q0: np.ndarray) -> None:
         self.problem = problem

@@ -15,9 +15,9 @@ from pathlib import Path as FilePath
 import numpy as np
 import pinocchio as pin
 
+from redbench.errors import InfeasibleProblemError, SceneFileError, UnknownNameError
 from redbench.problem.criterion import Criterion
 from redbench.problem.distances import DistanceEvaluator, DistanceModel
-from redbench.errors import InfeasibleProblemError, SceneFileError, UnknownNameError
 from redbench.problem.obstacles import build_scene_geometry
 from redbench.problem.path import Arc, Line, Path, PathSamples
 from redbench.problem.scene import SceneSpec, read_scene

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from redbench.running.metrics import joint_velocities
 from redbench.reporting.results_view import ResultsView
+from redbench.running.metrics import joint_velocities
 
 HOLDS, FAILS, MISSING = "holds", "does not hold", "not measured"
 MACHINE_PRECISION_M = 1e-12  # 1e-9 mm

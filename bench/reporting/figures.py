@@ -14,10 +14,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from redbench.reporting.drawing import draw_obstacles  # noqa: E402
-from redbench.running.metrics import joint_velocities, tracking_errors  # noqa: E402
 from redbench.problem.problem import load_problem  # noqa: E402
+from redbench.reporting.drawing import draw_obstacles  # noqa: E402
 from redbench.reporting.results_view import ResultsView  # noqa: E402
+from redbench.running.metrics import joint_velocities, tracking_errors  # noqa: E402
 
 DPI = 100
 

@@ -72,8 +72,8 @@ def harness_series(problem, trajectory, step_s: np.ndarray) -> Series:
 
 def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
     """Run one cell to a :class:`CellResult`; never raises for a method's failure."""
-    from redbench.problem.problem import load_problem
     from redbench.method.registry import load_plugin_file, make_method
+    from redbench.problem.problem import load_problem
 
     start = time.monotonic()
     deadline = start + timeout if timeout else None

@@ -104,9 +104,13 @@ def _expand_grid(path: Path, key: str, grid: dict[str, Any]) -> list[dict[str, A
     return [dict(zip(names, combo)) for combo in itertools.product(*values)]
 
 
-def load_matrix(name_or_path: str | Path, only: str | None = None) -> Matrix:
-    """Read a matrix file and expand it into cells (validated names, keys computed)."""
-    from redbench.method.registry import discover, load_plugin_file
+def load_matrix(name_or_path: str | Path, only: str | None = None,
+                extra_plugins: tuple[str | Path, ...] = ()) -> Matrix:
+    """Read a matrix file and expand it into cells (validated names, keys computed).
+
+    ``extra_plugins`` are method files loaded by path besides the matrix's own ``plugins`` key (whose
+    paths are relative to the matrix file); ``redbench run --plugin FILE.py`` passes them."""
+    from redbench.method.registry import discover_methods, load_plugin_file
 
     path = resolve_matrix_path(name_or_path)
     try:
@@ -123,7 +127,8 @@ def load_matrix(name_or_path: str | Path, only: str | None = None) -> Matrix:
             raise MatrixFileError(path, name, f"expected a {'positive' if name == 'repeats' else 'non-negative'} "
                                  f"integer, got {value!r}")
     plugins = tuple(str((path.parent / p).resolve()) for p in raw.get("plugins", []))
-    methods, unavailable = discover()
+    plugins += tuple(str(Path(p).resolve()) for p in extra_plugins if str(Path(p).resolve()) not in plugins)
+    methods, unavailable = discover_methods()
     for plugin in plugins:
         methods.update(load_plugin_file(plugin))
     known_methods = sorted(set(methods) | set(unavailable))
