@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from redbench.errors import MethodFailure
-from redbench.method.interface import PERIOD_PARAM, Param
-from redbench.method.toolkit import (
+from redbench import (
+    PERIOD_PARAM,
+    MethodFailure,
+    Param,
     VelocityMethod,
     clip_to_limits,
     criterion_gradient,

@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from redbench.method.toolkit import task_error
-from redbench.robots.base import ManifoldPoint
+from redbench import ManifoldPoint, task_error
 
 
 class NumericManifold:

@@ -20,9 +20,16 @@ import numpy as np
 import qpsolvers
 import scipy.sparse
 
-from redbench.errors import MethodFailure, ParameterError
-from redbench.method.interface import PERIOD_PARAM, Param, Requirements
-from redbench.method.toolkit import VelocityMethod, task_difference, task_error
+from redbench import (
+    PERIOD_PARAM,
+    MethodFailure,
+    Param,
+    ParameterError,
+    Requirements,
+    VelocityMethod,
+    task_difference,
+    task_error,
+)
 
 INACTIVE = 1e20
 TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "raise_error": False,

@@ -19,9 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from redbench.errors import MethodFailure
-from redbench.method.interface import Method, Param
-from redbench.method.toolkit import criterion_gradient
+from redbench import Method, MethodFailure, Param, criterion_gradient
 from redbench.methods.manifold_numeric import NumericManifold
 
 INTERVAL_MARGIN = 1e-12

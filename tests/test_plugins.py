@@ -14,7 +14,7 @@ from redbench.running.simulate import simulate
 
 PLUGIN = textwrap.dedent('''
     import numpy as np
-    from redbench.method.interface import Method, Param
+    from redbench import Method, Param
 
     class DampedLeastSquares(Method):
         """q ← q + Jᵀ(JJᵀ + λ²I)⁻¹ e, e = target − x(q): one step per sample."""

@@ -79,7 +79,7 @@ PLUGIN = textwrap.dedent('''
     import time
     import numpy as np
     from redbench.errors import MethodFailure
-    from redbench.method.interface import Method, Param
+    from redbench import Method, Param
 
     class _Base(Method):
         def reset(self, problem, q0):
