@@ -14,7 +14,8 @@ Units: metres, radians, seconds. Task spaces:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import copy
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -23,6 +24,9 @@ import pinocchio as pin
 from redbench.errors import UnknownNameError
 
 TASK_SPACES = ("xy", "xyz", "pose")
+# A target within this distance (m) of an analytic manifold's reach boundary counts as reachable
+# (on the boundary): FK of a stretched arm lands ~1e-17 m outside it by rounding.
+REACH_TOLERANCE_M = 1e-9
 _TASK_ROWS = {"xy": slice(0, 2), "xyz": slice(0, 3), "pose": slice(0, 6)}
 
 
@@ -100,6 +104,13 @@ class Robot:
     def __post_init__(self) -> None:
         self.task_frame_id = self.model.getFrameId(self.task_frame)
         self.data = self.model.createData()
+
+    def private_copy(self) -> Robot:
+        """A copy that shares nothing another holder could change: the Pinocchio model copied,
+        the coal collision shapes cloned, the manifolds deep-copied."""
+        return replace(self, model=self.model.copy(), collision_model=self.collision_model.clone(),
+                       self_motion_joints=copy.deepcopy(self.self_motion_joints),
+                       manifolds=copy.deepcopy(self.manifolds))
 
     # --- sizes and limits -------------------------------------------------------------
     @property

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from redbench.robots.base import Interval, ManifoldPoint, Robot, segment_capsule
+from redbench.robots.base import REACH_TOLERANCE_M, Interval, ManifoldPoint, Robot, segment_capsule
 from redbench.robots.planar_geometry import wrap_angle
 
 URDF = Path(__file__).parent / "urdf" / "planar3r.urdf"
@@ -47,8 +47,8 @@ class Planar3RManifold:
         sx, sy = self.l1 * math.sin(theta1), self.l1 * math.cos(theta1)
         swx, swy = xw - sx, yw - sy
         a = math.hypot(swx, swy)
-        tol = 1e-12
-        if a < abs(self.l2 - self.l3) - tol or a > self.l2 + self.l3 + tol or a < tol:
+        tol = REACH_TOLERANCE_M
+        if a < abs(self.l2 - self.l3) - tol or a > self.l2 + self.l3 + tol or a < 1e-12:
             return ManifoldPoint(None, False)
         # The elbow angle β = π − arccos((l2² + l3² − a²)/(2 l2 l3)) and ∠WSE, written with
         # atan2 so that they stay accurate near the stretched and folded ends:
@@ -76,13 +76,17 @@ class Planar3RManifold:
         """
         xw, yw = float(target[0]), float(target[1])
         rho = math.hypot(xw, yw)
-        if rho < 1e-15:
-            return Interval(-math.pi, math.pi) if abs(self.l1 - (self.l2 + self.l3)) < 1e-12 else None
-        alpha = clockwise_angle(xw, yw)
-        c_out = (rho**2 + self.l1**2 - (self.l2 + self.l3) ** 2) / (2 * self.l1 * rho)
-        c_in = (rho**2 + self.l1**2 - (self.l2 - self.l3) ** 2) / (2 * self.l1 * rho)
-        if c_out > 1 or c_in < -1:
+        tol = REACH_TOLERANCE_M
+        far, near_end = self.l2 + self.l3, abs(self.l2 - self.l3)
+        # |SW| takes every value in [|ρ − l1|, ρ + l1]; it must meet [|l2 − l3|, l2 + l3]
+        if abs(rho - self.l1) > far + tol or rho + self.l1 < near_end - tol:
             return None
+        if rho < 1e-15:  # W at the base: |SW| = l1 whatever θ1
+            return Interval(-math.pi, math.pi)
+        alpha = clockwise_angle(xw, yw)
+        c_out = (rho**2 + self.l1**2 - far**2) / (2 * self.l1 * rho)
+        c_in = (rho**2 + self.l1**2 - near_end**2) / (2 * self.l1 * rho)
+        c_out, c_in = min(c_out, 1.0), max(c_in, -1.0)  # on the boundary within tol
         outer = math.pi if c_out <= -1 else math.acos(c_out)
         inner = 0.0 if c_in >= 1 else math.acos(c_in)
         pieces = [Interval(alpha + inner, alpha + outer), Interval(alpha - outer, alpha - inner)]

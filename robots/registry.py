@@ -1,4 +1,5 @@
-"""Registry of built-in robots: ``load_robot(name)``. Each is built once per process."""
+"""Registry of built-in robots: ``load_robot(name)``. Each is built once per process and handed
+out as a private copy, so no holder can change another's robot."""
 
 from __future__ import annotations
 
@@ -25,8 +26,8 @@ def _cached(name: str) -> Robot:
 def load_robot(name: str) -> Robot:
     """The robot registered as ``name``; an unknown name lists the known ones.
 
-    Robots are shared (cached); use ``robot.model.createData()`` for private data.
+    Each call returns a private copy of the robot built once per process (``Robot.private_copy``).
     """
     if name not in _BUILDERS:
         raise UnknownNameError("robot", name, ROBOT_NAMES)
-    return _cached(name)
+    return _cached(name).private_copy()

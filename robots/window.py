@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from redbench.robots.base import Interval, ManifoldPoint, Robot, segment_capsule
+from redbench.robots.base import REACH_TOLERANCE_M, Interval, ManifoldPoint, Robot, segment_capsule
 from redbench.robots.planar_geometry import clipped_acos, wrap_angle
 
 URDF = Path(__file__).parent / "urdf" / "window_manipulator.urdf"
@@ -45,7 +45,7 @@ class WindowManifold:
         dx = float(target[0]) - (SHOULDER_AT_D2_0[0] + d2)
         dy = float(target[1]) - SHOULDER_AT_D2_0[1]
         a = math.hypot(dx, dy)
-        if a < 1e-12 or a > 2 * self.length + 1e-12:
+        if a < 1e-12 or a > 2 * self.length + REACH_TOLERANCE_M:
             return ManifoldPoint(None, False)
         beta = clipped_acos(a / (2 * self.length))
         gamma = math.atan2(dy, dx)
@@ -58,9 +58,9 @@ class WindowManifold:
         intersected with the joint limits of d2."""
         dy = float(target[1]) - SHOULDER_AT_D2_0[1]
         reach = 2 * self.length
-        if abs(dy) > reach:
+        if abs(dy) > reach + REACH_TOLERANCE_M:
             return None
-        half = math.sqrt(reach**2 - dy**2)
+        half = math.sqrt(max(0.0, reach**2 - dy**2))
         centre = float(target[0]) - SHOULDER_AT_D2_0[0]
         low, high = max(centre - half, self.d2_limits.low), min(centre + half, self.d2_limits.high)
         return Interval(low, high) if low <= high else None

@@ -41,7 +41,7 @@ def test_unknown_robot_names_file_key_and_known_robots(tmp_path):
     ("diameter = 80", 'diameter = "big"', "obstacles[0].diameter", "expected a number"),
     ('shape = "circle"', 'shape = "torus"', "obstacles[0].shape",
      "'torus' is not one of: circle, sphere, cylinder, box, point"),
-    ("parts = 10", "parts = 0", "path.parts", "expected a positive integer"),
+    ("parts = 10", "parts = 0", "path.parts", "expected an integer in [1, 100000]"),
     ('type = "line"', 'type = "spline"', "path.segments[0].type", "is not one of: line, arc"),
     ('unit = "mm"', 'unit = "inch"', "unit", "is not one of: m, mm, cm"),
     ("lambda = 45.0", "lambda = -1", "criterion.lambda", "must be > 0"),

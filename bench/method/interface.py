@@ -9,6 +9,7 @@ configuration only: the harness measures error and time.
 from __future__ import annotations
 
 import importlib.util
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -53,6 +54,8 @@ class Param:
         if not isinstance(value, self.type) or (self.type is not bool and isinstance(value, bool)):
             raise ParameterError(f"method {method!r}: parameter {self.name!r} must be {self.type.__name__}, "
                                  f"got {value!r}")
+        if self.type is float and not math.isfinite(value):
+            raise ParameterError(f"method {method!r}: parameter {self.name!r} must be finite, got {value!r}")
         if self.low is not None and value < self.low or self.high is not None and value > self.high:
             raise ParameterError(f"method {method!r}: parameter {self.name!r} = {value!r} is outside "
                                  f"[{self.low}, {self.high}]")

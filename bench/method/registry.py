@@ -7,23 +7,72 @@ import of the others.
 
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import inspect
 import sys
+from collections.abc import Iterable
 from importlib.metadata import entry_points
 from pathlib import Path
+from typing import NamedTuple
 
 from redbench.errors import RedbenchError, UnknownNameError
 from redbench.method.interface import Method
 
 GROUP = "redbench.methods"
+BUILTIN_DISTRIBUTION = "redbench"
 
 
-def discover_methods() -> tuple[dict[str, type[Method]], dict[str, str]]:
-    """``(methods, unavailable)``: name → class for those that load, name → reason otherwise."""
-    methods: dict[str, type[Method]] = {}
+class MethodSource(NamedTuple):
+    """A method class and where it comes from.
+
+    Attributes:
+        cls: the class.
+        origin: for people: ``built-in``, ``DIST VERSION (entry point MODULE:CLASS)`` or ``file PATH``.
+        version: what keys the method's results besides the suite's code version: empty for a
+            built-in (the code version covers it), ``DIST==VERSION sha256:…`` (of the class's module
+            file) for an installed plugin, ``sha256:…`` of the file for one loaded by path.
+    """
+
+    cls: type[Method]
+    origin: str
+    version: str
+
+
+def _file_digest(path: str | Path | None) -> str:
+    try:
+        return "sha256:" + hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    except (OSError, TypeError):
+        return "sha256:unknown"
+
+
+def _entry_point_source(ep, cls: type[Method]) -> MethodSource:
+    dist = getattr(ep, "dist", None)
+    name, version = (dist.metadata["Name"], dist.version) if dist is not None else ("unknown", "unknown")
+    if name == BUILTIN_DISTRIBUTION:
+        return MethodSource(cls, "built-in", "")
+    try:
+        module_file = inspect.getsourcefile(cls)
+    except TypeError:
+        module_file = None
+    return MethodSource(cls, f"{name} {version} (entry point {ep.value})",
+                        f"{name}=={version} {_file_digest(module_file)}")
+
+
+def discover_sources() -> tuple[dict[str, MethodSource], dict[str, str]]:
+    """``(sources, unavailable)``: name → :class:`MethodSource` for the entry points that load, name →
+    reason otherwise (an import error, not a Method subclass, or a name two distributions define)."""
+    sources: dict[str, MethodSource] = {}
     unavailable: dict[str, str] = {}
+    seen: dict[str, str] = {}
     for ep in entry_points(group=GROUP):
+        dist = getattr(ep, "dist", None)
+        where = f"{dist.metadata['Name'] if dist is not None else 'unknown'} (entry point {ep.value})"
+        if ep.name in seen:
+            unavailable[ep.name] = f"defined twice: by {seen[ep.name]} and by {where}; uninstall or rename one"
+            sources.pop(ep.name, None)
+            continue
+        seen[ep.name] = where
         try:
             cls = ep.load()
         except Exception as exc:  # an optional dependency missing, or a broken plugin
@@ -32,8 +81,15 @@ def discover_methods() -> tuple[dict[str, type[Method]], dict[str, str]]:
         if not (inspect.isclass(cls) and issubclass(cls, Method)):
             unavailable[ep.name] = f"entry point {ep.value!r} is not a redbench Method subclass"
             continue
-        methods[ep.name] = cls
-    return methods, unavailable
+        sources[ep.name] = _entry_point_source(ep, cls)
+    return sources, unavailable
+
+
+def discover_methods() -> tuple[dict[str, type[Method]], dict[str, str]]:
+    """``(methods, unavailable)``: name → class for the installed methods (entry points) that load,
+    name → reason for those that do not."""
+    sources, unavailable = discover_sources()
+    return {name: source.cls for name, source in sources.items()}, unavailable
 
 
 def load_plugin_file(path: str | Path) -> dict[str, type[Method]]:
@@ -57,10 +113,32 @@ def load_plugin_file(path: str | Path) -> dict[str, type[Method]]:
     return found
 
 
+def method_sources(plugin_files: Iterable[str | Path] = ()) -> tuple[dict[str, MethodSource], dict[str, str]]:
+    """The installed methods plus those of ``plugin_files``; a file method whose name is taken (by an
+    installed method or another file) is an error naming both origins."""
+    sources, unavailable = discover_sources()
+    for plugin in plugin_files:
+        digest = _file_digest(plugin)
+        for name, cls in load_plugin_file(plugin).items():
+            origin = f"file {Path(plugin).resolve()}"
+            taken = sources[name].origin if name in sources else ("an installed method" if name in unavailable
+                                                                   else None)
+            if taken:
+                raise RedbenchError(f"method name {name!r} is defined twice: {taken} and {origin}; "
+                                    f"rename the plugin's method (its `name` attribute)")
+            sources[name] = MethodSource(cls, origin, digest)
+    return sources, unavailable
+
+
 def get_method(name: str, plugins: dict[str, type[Method]] | None = None) -> type[Method]:
-    """The method class registered as ``name`` (entry points, then ``plugins``)."""
+    """The method class registered as ``name`` (entry points, then ``plugins`` from
+    ``load_plugin_file``); a plugin name that an installed method has is an error."""
     methods, unavailable = discover_methods()
-    methods.update(plugins or {})
+    for plugin_name, cls in (plugins or {}).items():
+        if plugin_name in methods and methods[plugin_name] is not cls or plugin_name in unavailable:
+            raise RedbenchError(f"method name {plugin_name!r} is defined twice: by an installed method and by "
+                                f"plugin {cls.__module__}; rename the plugin's method")
+        methods[plugin_name] = cls
     if name in methods:
         return methods[name]
     if name in unavailable:

@@ -9,7 +9,8 @@ obstacle overlapping the robot at q0.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, replace
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -71,6 +72,18 @@ class Problem:
 
     def method_defaults(self, method: str) -> dict:
         return dict(self.scene.method_defaults.get(method, {}))
+
+    def private_copy(self) -> Problem:
+        """A copy sharing nothing mutable with this one (robot model and geometry, coal shapes,
+        arrays, scene): what the harness hands a method, keeping the original to measure with."""
+        robot = self.robot.private_copy()
+        dm = self.distance_model
+        distance_model = replace(dm, model=robot.model, geometry=dm.geometry.clone(),
+                                 pair_offsets=dm.pair_offsets.copy(), criterion_mask=dm.criterion_mask.copy())
+        return replace(self, scene=copy.deepcopy(self.scene), robot=robot, q0=self.q0.copy(),
+                       path=copy.deepcopy(self.path), samples=copy.deepcopy(self.samples),
+                       criterion=replace(self.criterion), distance_model=distance_model,
+                       start_orientation=self.start_orientation.copy())
 
 
 def _build_path(scene: SceneSpec, start: np.ndarray) -> Path:

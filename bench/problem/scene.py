@@ -18,8 +18,6 @@ Every malformed key raises :class:`SceneFileError` naming the file and the key.
 from __future__ import annotations
 
 import importlib.util
-import math
-import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +27,15 @@ import numpy as np
 
 from redbench.errors import SceneFileError
 from redbench.problem.named_files import resolve_named_file, toml_names
+from redbench.problem.table_reader import (
+    MAX_DURATION_S,
+    MAX_FILE_BYTES,
+    MAX_K_P,
+    MAX_OBSTACLES,
+    MAX_PARTS,
+    MAX_SEGMENTS,
+    TableReader,
+)
 
 # The robots package holds the scene files (``robots/scenes/`` in a checkout, ``redbench/robots/scenes/`` in a
 # wheel); find_spec locates it without importing it.
@@ -39,7 +46,6 @@ SEGMENT_TYPES = ("line", "arc")
 DMIN_MODES = ("centre", "surface")
 _TOP_KEYS = {"name", "description", "robot", "unit", "task_space", "q0", "obstacles", "path",
              "criterion", "methods", "reconstructed", "notes"}
-_ANGLE = re.compile(r"^\s*(?P<sign>[-+])?\s*(?P<num>\d+(\.\d*)?)?\s*\*?\s*pi\s*(/\s*(?P<den>\d+(\.\d*)?))?\s*$")
 
 
 @dataclass(frozen=True)
@@ -117,96 +123,11 @@ def resolve_scene_path(name_or_path: str | Path) -> Path:
     return resolve_named_file(name_or_path, SCENES_DIR, "scene", SceneFileError)
 
 
-class _Reader:
-    """Typed access to a TOML table that reports the file and the dotted key on error."""
-
-    def __init__(self, path: Path, table: dict, prefix: str = ""):
-        self.path, self.table, self.prefix = path, table, prefix
-
-    def key(self, name: str) -> str:
-        return f"{self.prefix}{name}"
-
-    def fail(self, name: str | None, problem: str) -> SceneFileError:
-        return SceneFileError(self.path, self.key(name) if name else (self.prefix.rstrip(".") or None), problem)
-
-    def has(self, name: str) -> bool:
-        return name in self.table
-
-    def get(self, name: str, default: Any = ..., *, required: bool = True) -> Any:
-        if name not in self.table:
-            if default is not ...:
-                return default
-            raise self.fail(name, "missing")
-        return self.table[name]
-
-    def number(self, name: str, default: Any = ..., *, positive: bool = False, nonnegative: bool = False) -> float:
-        value = self.get(name, default)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(name, f"expected a number, got {value!r}")
-        if positive and not value > 0:
-            raise self.fail(name, f"must be > 0, got {value!r}")
-        if nonnegative and value < 0:
-            raise self.fail(name, f"must be >= 0, got {value!r}")
-        return float(value)
-
-    def angle(self, name: str) -> float:
-        value = self.get(name)
-        try:
-            return parse_angle_or_number(value)
-        except ValueError as exc:
-            raise self.fail(name, str(exc)) from None
-
-    def choice(self, name: str, options: tuple[str, ...], default: Any = ...) -> str:
-        value = self.get(name, default)
-        if value not in options:
-            raise self.fail(name, f"{value!r} is not one of: {', '.join(options)}")
-        return value
-
-    def vector(self, name: str, sizes: tuple[int, ...], default: Any = ...) -> np.ndarray:
-        value = self.get(name, default)
-        if not isinstance(value, list) or len(value) not in sizes:
-            raise self.fail(name, f"expected a list of {' or '.join(map(str, sizes))} numbers, got {value!r}")
-        try:
-            return np.array([parse_angle_or_number(v) for v in value], dtype=float)
-        except ValueError as exc:
-            raise self.fail(name, str(exc)) from None
-
-    def table_list(self, name: str) -> list[dict]:
-        value = self.get(name, [])
-        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-            raise self.fail(name, "expected an array of tables ([[...]])")
-        return value
-
-    def sub(self, name: str, default: Any = ...) -> _Reader:
-        value = self.get(name, default)
-        if not isinstance(value, dict):
-            raise self.fail(name, "expected a table")
-        return _Reader(self.path, value, f"{self.prefix}{name}.")
-
-    def item(self, name: str, index: int, table: dict) -> _Reader:
-        return _Reader(self.path, table, f"{self.prefix}{name}[{index}].")
-
-
-def parse_angle_or_number(value: Any) -> float:
-    """A number, or a string ``[-][a*]pi[/b]`` such as ``"pi/6"`` or ``"-3*pi/4"`` (rad)."""
-    if isinstance(value, bool):
-        raise ValueError(f"expected a number, got {value!r}")
-    if isinstance(value, (int, float)):
-        return float(value)
-    if isinstance(value, str):
-        m = _ANGLE.match(value)
-        if m:
-            num = float(m["num"]) if m["num"] else 1.0
-            den = float(m["den"]) if m["den"] else 1.0
-            return (-1.0 if m["sign"] == "-" else 1.0) * num * math.pi / den
-    raise ValueError(f"expected a number or an angle such as 'pi/6', got {value!r}")
-
-
 def _point3(values: np.ndarray) -> np.ndarray:
     return np.append(values, 0.0) if len(values) == 2 else values
 
 
-def _names(reader: _Reader, name: str) -> tuple[str, ...] | None:
+def _names(reader: TableReader, name: str) -> tuple[str, ...] | None:
     value = reader.get(name, None)
     if value is None:
         return None
@@ -218,12 +139,17 @@ def _names(reader: _Reader, name: str) -> tuple[str, ...] | None:
 def read_scene(name_or_path: str | Path) -> SceneSpec:
     """Read and validate a scene file (by name or path) into SI units."""
     path = resolve_scene_path(name_or_path)
-    content = path.read_bytes()
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise SceneFileError(path, None, f"larger than {MAX_FILE_BYTES} bytes")
+        content = path.read_bytes()
+    except OSError as exc:
+        raise SceneFileError(path, None, f"cannot be read: {exc.strerror or exc}") from None
     try:
         raw = tomllib.loads(content.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SceneFileError(path, None, f"not valid TOML: {exc}") from None
-    top = _Reader(path, raw)
+    top = TableReader(path, raw)
     unknown = sorted(set(raw) - _TOP_KEYS)
     if unknown:
         raise top.fail(unknown[0], f"unknown key; valid keys: {', '.join(sorted(_TOP_KEYS))}")
@@ -236,21 +162,26 @@ def read_scene(name_or_path: str | Path) -> SceneSpec:
     q0 = top.vector("q0", tuple(range(1, 64)))
 
     obstacles = []
-    for i, table in enumerate(top.table_list("obstacles")):
+    obstacle_tables = top.table_list("obstacles")
+    if len(obstacle_tables) > MAX_OBSTACLES:
+        raise top.fail("obstacles", f"at most {MAX_OBSTACLES} obstacles, got {len(obstacle_tables)}")
+    for i, table in enumerate(obstacle_tables):
         r = top.item("obstacles", i, table)
         shape = r.choice("shape", SHAPES)
         name = r.get("name", f"obstacle{i}")
-        centre = _point3(r.vector("centre", (2, 3))) * scale
+        if not isinstance(name, str):
+            raise r.fail("name", f"expected a string, got {name!r}")
+        centre = _point3(r.length_vector("centre", (2, 3), scale))
         kwargs: dict[str, Any] = {}
         if shape in ("circle", "sphere", "cylinder"):
             if r.has("diameter") and not r.has("radius"):
-                kwargs["radius"] = r.number("diameter", positive=True) * scale / 2
+                kwargs["radius"] = r.length("diameter", scale, positive=True) / 2
             else:
-                kwargs["radius"] = r.number("radius", positive=True) * scale
+                kwargs["radius"] = r.length("radius", scale, positive=True)
         if shape == "cylinder":
-            kwargs["length"] = r.number("length", positive=True) * scale
+            kwargs["length"] = r.length("length", scale, positive=True)
         if shape == "box":
-            kwargs["size"] = r.vector("size", (3,)) * scale
+            kwargs["size"] = r.length_vector("size", (3,), scale)
             if np.any(kwargs["size"] <= 0):
                 raise r.fail("size", "every side must be > 0")
         if r.has("rpy"):
@@ -264,29 +195,29 @@ def read_scene(name_or_path: str | Path) -> SceneSpec:
         raise top.fail("obstacles", f"obstacle names must be unique, got {names}")
 
     p = top.sub("path")
-    duration = p.number("duration", positive=True)
+    duration = p.number("duration", positive=True, high=MAX_DURATION_S)
     parts = p.get("parts")
-    if isinstance(parts, bool) or not isinstance(parts, int) or parts < 1:
-        raise p.fail("parts", f"expected a positive integer, got {parts!r}")
+    if isinstance(parts, bool) or not isinstance(parts, int) or not 1 <= parts <= MAX_PARTS:
+        raise p.fail("parts", f"expected an integer in [1, {MAX_PARTS}], got {parts!r}")
     segments = []
     seg_tables = p.table_list("segments")
-    if not seg_tables:
-        raise p.fail("segments", "at least one segment is needed")
+    if not seg_tables or len(seg_tables) > MAX_SEGMENTS:
+        raise p.fail("segments", f"between 1 and {MAX_SEGMENTS} segments are needed, got {len(seg_tables)}")
     for i, table in enumerate(seg_tables):
         s = p.item("segments", i, table)
         kind = s.choice("type", SEGMENT_TYPES)
         if kind == "line":
-            segments.append(SegmentSpec("line", to=_point3(s.vector("to", (2, 3))) * scale))
+            segments.append(SegmentSpec("line", to=_point3(s.length_vector("to", (2, 3), scale))))
         else:
             normal = s.vector("normal", (3,), [0.0, 0.0, 1.0])
             if np.linalg.norm(normal) == 0:
                 raise s.fail("normal", "must be non-zero")
-            segments.append(SegmentSpec("arc", centre=_point3(s.vector("centre", (2, 3))) * scale,
+            segments.append(SegmentSpec("arc", centre=_point3(s.length_vector("centre", (2, 3), scale)),
                                         angle=s.angle("angle"), normal=normal / np.linalg.norm(normal)))
 
     c = top.sub("criterion")
-    criterion = CriterionSpec(k_p=c.number("k_p", nonnegative=True) / scale**2,
-                              lam=c.number("lambda", positive=True) * scale,
+    criterion = CriterionSpec(k_p=c.number("k_p", nonnegative=True, high=MAX_K_P) / scale**2,
+                              lam=c.length("lambda", scale, positive=True),
                               dmin=c.choice("dmin", DMIN_MODES, "centre"),
                               links=_names(c, "links"))
     methods = top.get("methods", {})

@@ -9,6 +9,7 @@ only with ``timing=True`` (machines differ).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import pandas as pd
@@ -31,6 +32,10 @@ class Comparison:
     only_b: pd.DataFrame
 
 
+def _finite(value) -> bool:
+    return value is not None and not pd.isna(value) and math.isfinite(float(value))
+
+
 def compare(dir_a, dir_b, threshold: float = 0.05, timing: bool = False) -> Comparison:
     a, b = cells_frame(dir_a), cells_frame(dir_b)
     merged = a.merge(b, on=MATCH, how="outer", suffixes=("_a", "_b"), indicator=True)
@@ -49,7 +54,12 @@ def compare(dir_a, dir_b, threshold: float = 0.05, timing: bool = False) -> Comp
             if m in NOT_COMPARED or (m in TIMING_COLUMNS and not timing):
                 continue
             va, vb = rec[f"{m}_a"], rec[f"{m}_b"]
-            if pd.isna(va) or pd.isna(vb):
+            finite_a, finite_b = _finite(va), _finite(vb)
+            if finite_a and not finite_b and status_b == "ok":  # a number lost is the worst regression
+                rows.append({**{k: rec[k] for k in MATCH}, "metric": m, "a": va, "b": vb, "change": float("nan"),
+                             "regression": True})
+                continue
+            if not (finite_a and finite_b):
                 continue
             tol = threshold * abs(va) + ABS_TOL.get(m, 0.0)
             worse = (vb < va - tol) if m in HIGHER_IS_BETTER else (vb > va + tol)
@@ -69,7 +79,8 @@ def describe(result: Comparison, threshold: float) -> str:
         if r.metric == "status":
             lines.append(f"  REGRESSION {label}: status {r.a} -> {r.b}")
         else:
-            lines.append(f"  REGRESSION {label}: {r.metric} {r.a:.6g} -> {r.b:.6g} ({r.change:+.1%})")
+            change = "not finite" if not _finite(r.b) else f"{r.change:+.1%}"
+            lines.append(f"  REGRESSION {label}: {r.metric} {r.a:.6g} -> {r.b:.6g} ({change})")
     for name, frame in (("only in A", result.only_a), ("only in B", result.only_b)):
         for r in frame.itertuples(index=False):
             lines.append(f"  {name}: {r.scene}/{r.method}{'' if r.params == '{}' else ' ' + r.params}#{r.repeat}")

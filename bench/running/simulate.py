@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from redbench.errors import MethodFailure
 from redbench.method.interface import Method
 from redbench.problem.path import PathSamples
 
@@ -26,10 +27,26 @@ class Trajectory:
     step_seconds: np.ndarray
 
 
+def checked_configuration(q, nq: int, k: int, t: float) -> np.ndarray:
+    """``q`` as a float vector of shape ``(nq,)`` with finite entries, else :class:`MethodFailure`
+    naming the step: a method's bad output fails its cell at that step, never reaches the store."""
+    try:
+        q = np.array(q, dtype=float, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise MethodFailure(f"step {k} (t = {t:.6g} s) returned no configuration: {exc}") from None
+    if q.shape != (nq,):
+        raise MethodFailure(f"step {k} (t = {t:.6g} s) returned shape {q.shape}, expected ({nq},)")
+    if not np.all(np.isfinite(q)):
+        raise MethodFailure(f"step {k} (t = {t:.6g} s) returned a non-finite configuration {q.tolist()}")
+    return q
+
+
 def simulate(problem, method: Method) -> Trajectory:
-    """Reset ``method`` at q0 and step it through every sample after the first."""
+    """Reset ``method`` at q0 and step it through every sample after the first; a step whose
+    output is not a finite configuration of the robot's shape raises :class:`MethodFailure`."""
     samples = problem.samples_at(method.period)
     q = np.array(problem.q0, dtype=float)
+    nq = len(q)
     method.reset(problem, q.copy())
     qs = [q.copy()]
     times = [0.0]
@@ -39,5 +56,5 @@ def simulate(problem, method: Method) -> Trajectory:
         start = time.perf_counter_ns()
         q = method.step(target, float(samples.times[k]), dt)
         times.append((time.perf_counter_ns() - start) * 1e-9)
-        qs.append(np.array(q, dtype=float, copy=True))
+        qs.append(checked_configuration(q, nq, k, float(samples.times[k])))
     return Trajectory(samples, np.array(qs), np.array(times))
