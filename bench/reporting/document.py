@@ -48,16 +48,17 @@ class Document:
         out = [f"# {self.title}", ""]
         for b in self.blocks:
             if isinstance(b, Heading):
-                out += ["#" * b.level + " " + b.text, ""]
+                out += ["#" * b.level + " " + markdown_text(b.text), ""]
             elif isinstance(b, Paragraph):
-                out += [b.text, ""]
+                out += [markdown_text(b.text), ""]
             elif isinstance(b, Table):
-                out += [f"**{b.title}**", "", "| " + " | ".join(b.header) + " |",
+                out += [f"**{markdown_text(b.title)}**", "", "| " + " | ".join(map(markdown_text, b.header)) + " |",
                         "|" + "|".join("---" for _ in b.header) + "|"]
-                out += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in b.rows]
+                out += ["| " + " | ".join(markdown_text(c) for c in row) + " |" for row in b.rows]
                 out.append("")
             elif isinstance(b, Figure):
-                out += [f"![{b.caption}]({b.path.relative_to(base).as_posix()})", "", f"*{b.caption}*", ""]
+                caption = markdown_text(b.caption)
+                out += [f"![{caption}]({b.path.relative_to(base).as_posix()})", "", f"*{caption}*", ""]
         return "\n".join(out)
 
     def html(self) -> str:
@@ -87,6 +88,13 @@ class Document:
                            f"<figcaption>{esc(b.caption)}</figcaption></figure>")
         out.append("</body></html>")
         return "\n".join(out)
+
+
+def markdown_text(text: str) -> str:
+    """Stored text made safe for a Markdown line or table cell: ``<`` and ``>`` escaped (a renderer
+    shows ``<script>`` as text, never as HTML), ``|`` escaped, line breaks turned into spaces."""
+    text = str(text).replace("<", "&lt;").replace(">", "&gt;").replace("|", "\\|")
+    return " ".join(text.splitlines())
 
 
 def _bold(text: str) -> str:

@@ -121,6 +121,18 @@ def header_table(view: ResultsView, cells: pd.DataFrame) -> Table:
     return Table("Run", ["what", "value"], rows)
 
 
+def methods_table(view: ResultsView, cells: pd.DataFrame) -> Table:
+    """Each method and parameter set with every parameter value it ran with and its origin
+    (built-in, an installed distribution and version, or a plugin file and its hash)."""
+    origins = view.run["environment"].get("methods", {})
+    rows = []
+    for (label, resolved, origin), _ in cells.groupby(["label", "resolved_params", "method_origin"], sort=True):
+        method = label.split(" ", 1)[0]
+        rows.append([label, resolved or "(not recorded)", origin or origins.get(method, "(not recorded)")])
+    return Table("Methods: every parameter value used (defaults, the scene's and the matrix's) and where the "
+                 "method came from", ["method", "parameters used", "origin"], rows)
+
+
 def build_report(directory: str | Path) -> tuple[Path, Path]:
     """Write report.md, report.html and figures/ in ``directory``; returns the two paths."""
     directory = Path(directory)
@@ -138,6 +150,7 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
 
         doc.add(Heading("Summary"))
         if not cells.empty:
+            doc.add(methods_table(view, cells))
             doc.add(summary_table(cells))
             doc.add(Heading("Per scene"))
             for scene in sorted(cells.scene.unique()):

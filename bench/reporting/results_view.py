@@ -34,7 +34,8 @@ class ResultsView:
         rows = self.store.cells(self.run["id"])
         records = []
         for r in rows:
-            rec = {k: r[k] for k in ("key", "scene", "method", "params", "repeat", "status", "message")}
+            rec = {k: r[k] for k in ("key", "scene", "method", "params", "repeat", "status", "message",
+                                     "resolved_params", "method_origin")}
             rec["param_dict"] = json.loads(r["params"])
             rec["label"] = r["method"] + ("" if r["params"] == "{}" else " " + r["params"])
             rec.update({m: r["metrics"].get(m) for m in METRIC_COLUMNS})

@@ -9,6 +9,7 @@ the FK end point, d_min, clearance, H_v and contacts with its own Pinocchio and 
 
 from __future__ import annotations
 
+import math
 import time
 import traceback
 from dataclasses import dataclass
@@ -16,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from redbench.errors import MethodFailure, RedbenchError
+from redbench.problem.fingerprint import changed_parts, problem_fingerprint
 from redbench.running.matrix import Cell
 from redbench.running.metrics import Series, compute_metrics
 
@@ -70,39 +72,62 @@ def harness_series(problem, trajectory, step_s: np.ndarray) -> Series:
                   contacts=np.array(contacts), step_s=step_s)
 
 
+def non_finite_metrics(metrics: dict) -> list[str]:
+    """The names of the metrics that are not finite numbers."""
+    return [name for name, value in metrics.items() if value is None or not math.isfinite(value)]
+
+
 def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
-    """Run one cell to a :class:`CellResult`; never raises for a method's failure."""
+    """Run one cell to a :class:`CellResult`; never raises for a method's failure.
+
+    The harness keeps the problem it loaded and hands every run of the method a private copy
+    (``Problem.private_copy``): the measurements use the harness's own robot, geometry and
+    criterion, whatever a method does to its copy; a method that changed its copy fails the cell,
+    naming what it changed. A non-finite metric fails the cell too, naming the metric."""
     from redbench.method.registry import load_plugin_file, make_method
     from redbench.problem.problem import load_problem
 
     start = time.monotonic()
     deadline = start + timeout if timeout else None
     wall = lambda: time.monotonic() - start  # noqa: E731
+    failed = lambda message: CellResult(cell.key, "failed", message, None, None, wall())  # noqa: E731
     try:
         plugins = {}
         for plugin in cell.plugins:
             plugins.update(load_plugin_file(plugin))
-        problem = load_problem(cell.scene_path)
-        make = lambda: make_method(cell.method, problem, plugins=plugins, **cell.params)  # noqa: E731
+        reference = load_problem(cell.scene_path)
+        pristine = problem_fingerprint(reference)
+        params = cell.resolved_params or {**reference.method_defaults(cell.method), **cell.params}
+        make = lambda: make_method(cell.method, None, plugins=plugins, **params)  # noqa: E731
         method = make()
-        reason = type(method).cannot_run(problem)
+        reason = type(method).cannot_run(reference.private_copy())
         if reason:
             return CellResult(cell.key, "skipped", reason, None, None, wall())
-        trajectory = _simulate_with_deadline(problem, method, deadline)
         timed = []
-        for _ in range(cell.timing_repeats):
-            again = _simulate_with_deadline(problem, make(), deadline)
+        trajectory = None
+        for run in range(1 + cell.timing_repeats):
+            handed = reference.private_copy()
+            again = _simulate_with_deadline(handed, method if run == 0 else make(), deadline)
+            changed = changed_parts(pristine, problem_fingerprint(handed))
+            if changed:
+                return failed(f"the method changed the problem it was handed: {', '.join(changed)}")
+            if trajectory is None:
+                trajectory = again
+                continue
             if not np.array_equal(again.q, trajectory.q):
-                return CellResult(cell.key, "failed", "non-deterministic: a timing repeat gave other configurations",
-                                  None, None, wall())
+                return failed("non-deterministic: a timing repeat gave other configurations")
             timed.append(again.step_seconds)
         step_s = np.median(np.array(timed), axis=0) if timed else trajectory.step_seconds
-        series = harness_series(problem, trajectory, step_s)
-        return CellResult(cell.key, "ok", "", compute_metrics(series), series, wall())
+        series = harness_series(reference, trajectory, step_s)
+        metrics = compute_metrics(series)
+        bad = non_finite_metrics(metrics)
+        if bad:
+            return failed(f"non-finite metric(s): {', '.join(f'{m} = {metrics[m]}' for m in bad)}")
+        return CellResult(cell.key, "ok", "", metrics, series, wall())
     except CellTimeout as exc:
         return CellResult(cell.key, "timeout", f"{exc} (limit {timeout:g} s)", None, None, wall())
     except (MethodFailure, RedbenchError, ValueError, np.linalg.LinAlgError) as exc:
-        return CellResult(cell.key, "failed", f"{type(exc).__name__}: {exc}", None, None, wall())
+        return failed(f"{type(exc).__name__}: {exc}")
     except Exception as exc:  # a bug in a method: a crashed cell, never a crashed run
         last = traceback.format_exc().strip().splitlines()[-3:]
         return CellResult(cell.key, "crashed", f"{type(exc).__name__}: {exc} | {' / '.join(last)}", None, None,

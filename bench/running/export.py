@@ -11,6 +11,7 @@ from redbench.running.metrics import METRIC_COLUMNS
 from redbench.running.store import Store
 
 ID_COLUMNS = ("scene", "method", "params", "repeat", "status", "message")
+PROVENANCE_COLUMNS = ("resolved_params", "method_origin")  # every parameter value used; where the method came from
 
 
 def cells_frame(directory: str | Path, all_runs: bool = False) -> pd.DataFrame:
@@ -24,8 +25,9 @@ def cells_frame(directory: str | Path, all_runs: bool = False) -> pd.DataFrame:
         rows = store.cells(None if all_runs or latest is None else latest["id"])
     finally:
         store.close()
-    records = [{**{c: r[c] for c in ID_COLUMNS}, **{m: r["metrics"].get(m) for m in METRIC_COLUMNS}} for r in rows]
-    frame = pd.DataFrame.from_records(records, columns=[*ID_COLUMNS, *METRIC_COLUMNS])
+    records = [{**{c: r[c] for c in ID_COLUMNS}, **{m: r["metrics"].get(m) for m in METRIC_COLUMNS},
+                **{c: r[c] for c in PROVENANCE_COLUMNS}} for r in rows]
+    frame = pd.DataFrame.from_records(records, columns=[*ID_COLUMNS, *METRIC_COLUMNS, *PROVENANCE_COLUMNS])
     return frame.sort_values(["scene", "method", "params", "repeat"], kind="stable").reset_index(drop=True)
 
 

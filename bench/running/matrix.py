@@ -25,17 +25,22 @@ import fnmatch
 import hashlib
 import itertools
 import json
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from redbench.errors import MatrixFileError, UnknownNameError
+from redbench.errors import MatrixFileError, RedbenchError
 from redbench.problem.named_files import resolve_named_file, toml_names
-from redbench.problem.scene import resolve_scene_path, scene_names
+from redbench.problem.scene import read_scene, resolve_scene_path, scene_names
+from redbench.problem.table_reader import MAX_FILE_BYTES, TableReader
 from redbench.running.version import code_version
 
 MATRICES_DIR = Path(__file__).resolve().parent.parent / "matrices"
+MAX_CELLS = 100_000  # a matrix expanding to more is refused before it is expanded further
+MAX_REPEATS = 1_000
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
 _TOP = {"name", "description", "repeats", "timing_repeats", "groups", "filters", "plugins"}
 _GROUP = {"scenes", "methods", "params"}
 
@@ -52,6 +57,8 @@ class Cell:
     timing_repeats: int
     key: str
     plugins: tuple[str, ...] = ()
+    resolved_params: dict[str, Any] = field(default_factory=dict)  # every value used (defaults included)
+    method_origin: str = ""  # built-in, an installed distribution, or a file
 
     @property
     def id(self) -> str:
@@ -75,10 +82,14 @@ def canonical_params(params: dict[str, Any]) -> str:
     return json.dumps(params, sort_keys=True, separators=(",", ":"))
 
 
-def cell_key(scene_content: bytes, method: str, params: dict[str, Any], repeat: int, version: str) -> str:
-    """sha256 of (scene file content, method, parameters, repeat, code version), 20 hex digits."""
+def cell_key(scene_content: bytes, method: str, params: dict[str, Any], repeat: int, version: str,
+             method_version: str = "") -> str:
+    """sha256 of (scene file content, method, its fully resolved parameters, repeat, the suite's code
+    version, the method's own version: empty for a built-in, distribution and file hash for a
+    plugin), 20 hex digits: changing any of them gives new keys, so stale cells are never reused."""
     digest = hashlib.sha256()
-    for part in (hashlib.sha256(scene_content).hexdigest(), method, canonical_params(params), str(repeat), version):
+    for part in (hashlib.sha256(scene_content).hexdigest(), method, canonical_params(params), str(repeat), version,
+                 method_version):
         digest.update(part.encode())
         digest.update(b"\0")
     return digest.hexdigest()[:20]
@@ -93,85 +104,110 @@ def resolve_matrix_path(name_or_path: str | Path) -> Path:
     return resolve_named_file(name_or_path, MATRICES_DIR, "matrix", MatrixFileError)
 
 
-def _expand_grid(path: Path, key: str, grid: dict[str, Any]) -> list[dict[str, Any]]:
-    if not isinstance(grid, dict):
-        raise MatrixFileError(path, key, "expected a table of parameter values or lists")
-    names = sorted(grid)
-    values = [grid[n] if isinstance(grid[n], list) else [grid[n]] for n in names]
+def _expand_grid(reader: TableReader, method: str) -> list[dict[str, Any]]:
+    """The cartesian product of one method's ``[groups.params.METHOD]`` table (a list expands)."""
+    grid = reader.sub(method)
+    names = sorted(grid.table)
+    values = [grid.table[n] if isinstance(grid.table[n], list) else [grid.table[n]] for n in names]
+    count = 1
     for n, v in zip(names, values):
         if not v:
-            raise MatrixFileError(path, f"{key}.{n}", "an empty list expands to no cells")
+            raise grid.fail(n, "an empty list expands to no cells")
+        count *= len(v)
+        if count > MAX_CELLS:
+            raise grid.fail(n, f"the grid expands to more than {MAX_CELLS} cells")
     return [dict(zip(names, combo)) for combo in itertools.product(*values)]
+
+
+def _resolve_params(reader: TableReader, method: str, cls, scene_defaults: dict, combo: dict) -> dict[str, Any]:
+    """Every parameter value the method will run with: class defaults, then the scene's
+    ``[methods.NAME]``, then the matrix's; checked here (names, types, ranges) before any cell runs."""
+    try:
+        return dict(cls(**{**scene_defaults, **combo}).p)
+    except RedbenchError as exc:
+        raise reader.fail(method, str(exc)) from None
 
 
 def load_matrix(name_or_path: str | Path, only: str | None = None,
                 extra_plugins: tuple[str | Path, ...] = ()) -> Matrix:
-    """Read a matrix file and expand it into cells (validated names, keys computed).
+    """Read a matrix file and expand it into cells (validated names, types, parameters; keys computed).
 
     ``extra_plugins`` are method files loaded by path besides the matrix's own ``plugins`` key (whose
     paths are relative to the matrix file); ``redbench run --plugin FILE.py`` passes them."""
-    from redbench.method.registry import discover_methods, load_plugin_file
+    from redbench.method.registry import method_sources
 
     path = resolve_matrix_path(name_or_path)
     try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise MatrixFileError(path, None, f"larger than {MAX_FILE_BYTES} bytes")
         raw = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise MatrixFileError(path, None, f"not valid TOML: {exc}") from None
-    unknown = sorted(set(raw) - _TOP)
-    if unknown:
-        raise MatrixFileError(path, unknown[0], f"unknown key; valid keys: {', '.join(sorted(_TOP))}")
-    repeats = raw.get("repeats", 1)
-    timing = raw.get("timing_repeats", 3)
-    for name, value in (("repeats", repeats), ("timing_repeats", timing)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < (1 if name == "repeats" else 0):
-            raise MatrixFileError(path, name, f"expected a {'positive' if name == 'repeats' else 'non-negative'} "
-                                 f"integer, got {value!r}")
-    plugins = tuple(str((path.parent / p).resolve()) for p in raw.get("plugins", []))
+    except OSError as exc:
+        raise MatrixFileError(path, None, f"cannot be read: {exc.strerror or exc}") from None
+    top = TableReader(path, raw, error=MatrixFileError)
+    top.check_keys(_TOP)
+    name = top.string("name", path.stem)
+    if not _NAME.fullmatch(name):
+        raise top.fail("name", f"{name!r} is not a plain name (letters, digits, '-', '_', '.'; it names the "
+                               "default output folder results/NAME)")
+    description = top.string("description", "")
+    repeats = top.integer("repeats", 1, low=1, high=MAX_REPEATS)
+    timing = top.integer("timing_repeats", 3, low=0, high=MAX_REPEATS)
+    plugins = tuple(str((path.parent / p).resolve()) for p in top.strings("plugins", [], nonempty=False))
     plugins += tuple(str(Path(p).resolve()) for p in extra_plugins if str(Path(p).resolve()) not in plugins)
-    methods, unavailable = discover_methods()
-    for plugin in plugins:
-        methods.update(load_plugin_file(plugin))
-    known_methods = sorted(set(methods) | set(unavailable))
+    sources, unavailable = method_sources(plugins)
+    known_methods = sorted(set(sources) | set(unavailable))
     version = code_version()
-    exclude = raw.get("filters", {}).get("exclude", [])
+    filters = top.sub("filters", {})
+    filters.check_keys({"exclude"})
+    exclude = filters.strings("exclude", [], nonempty=False)
+    groups = top.table_list("groups")
+    if not groups:
+        raise top.fail("groups", "expected at least one [[groups]] table")
     cells: dict[str, Cell] = {}
-    groups = raw.get("groups", [])
-    if not isinstance(groups, list) or not groups:
-        raise MatrixFileError(path, "groups", "expected at least one [[groups]] table")
-    for g, group in enumerate(groups):
-        prefix = f"groups[{g}]"
-        bad = sorted(set(group) - _GROUP)
-        if bad:
-            raise MatrixFileError(path, f"{prefix}.{bad[0]}", f"unknown key; valid keys: {', '.join(sorted(_GROUP))}")
-        scene_list = group.get("scenes", [])
+    scene_cache: dict[Path, tuple[bytes, dict]] = {}
+    expanded = 0
+    for g, table in enumerate(groups):
+        group = top.item("groups", g, table)
+        group.check_keys(_GROUP)
+        scene_list = group.strings("scenes")
         scene_list = scene_names() if scene_list == ["*"] else scene_list
-        method_list = group.get("methods", [])
-        method_list = sorted(methods) if method_list == ["*"] else method_list
-        if not scene_list or not method_list:
-            raise MatrixFileError(path, f"{prefix}.{'scenes' if not scene_list else 'methods'}", "empty list")
+        method_list = group.strings("methods")
+        method_list = sorted(sources) if method_list == ["*"] else method_list
         for m in method_list:
             if m not in known_methods:
-                raise MatrixFileError(path, f"{prefix}.methods",
-                                      f"unknown method {m!r}; known: {', '.join(known_methods)}")
-        params = group.get("params", {})
-        for m in params:
+                raise group.fail("methods", f"unknown method {m!r}; known: {', '.join(known_methods)}")
+        params = group.sub("params", {})
+        for m in params.table:
             if m not in method_list:
-                raise MatrixFileError(path, f"{prefix}.params.{m}", f"method {m!r} is not in this group's methods")
+                raise params.fail(m, f"method {m!r} is not in this group's methods")
+        grids = {m: _expand_grid(params, m) if m in params.table else [{}] for m in method_list}
+        expanded += len(scene_list) * sum(len(v) for v in grids.values()) * repeats
+        if expanded > MAX_CELLS:
+            raise group.fail(None, f"the matrix expands to {expanded} cells or more; at most {MAX_CELLS}")
         for scene in scene_list:
             try:
                 scene_path = resolve_scene_path(scene if not str(scene).endswith(".toml") else path.parent / scene)
-            except UnknownNameError as exc:
-                raise MatrixFileError(path, f"{prefix}.scenes", str(exc)) from None
-            content = scene_path.read_bytes()
+                if scene_path not in scene_cache:
+                    spec = read_scene(scene_path)
+                    scene_cache[scene_path] = (spec.content, spec.method_defaults)
+            except RedbenchError as exc:
+                raise group.fail("scenes", str(exc)) from None
+            content, defaults = scene_cache[scene_path]
             for m in method_list:
-                for combo in _expand_grid(path, f"{prefix}.params.{m}", params.get(m, {})):
+                source = sources.get(m)
+                for combo in grids[m]:
+                    resolved = _resolve_params(params, m, source.cls, defaults.get(m, {}), combo) if source else combo
+                    method_version = source.version if source else "unavailable"
                     for r in range(repeats):
-                        key = cell_key(content, m, combo, r, version)
-                        cell = Cell(scene_path.stem, str(scene_path), m, combo, r, timing, key, plugins)
+                        key = cell_key(content, m, resolved, r, version, method_version)
+                        cell = Cell(scene_path.stem, str(scene_path), m, combo, r, timing, key, plugins, resolved,
+                                    source.origin if source else f"unavailable: {unavailable[m]}")
                         if any(fnmatch.fnmatch(cell.id, pat) for pat in exclude):
                             continue
                         if only and not fnmatch.fnmatch(cell.id, only) and only not in cell.id:
                             continue
                         cells.setdefault(key, cell)
     ordered = tuple(sorted(cells.values(), key=lambda c: (c.scene, c.method, canonical_params(c.params), c.repeat)))
-    return Matrix(str(raw.get("name", path.stem)), path, str(raw.get("description", "")), ordered, plugins)
+    return Matrix(name, path, description, ordered, plugins)

@@ -98,6 +98,7 @@ def run_matrix(matrix: Matrix, out: str | Path, *, workers: int = 1, executor: s
     """Run every cell of ``matrix`` not yet in the store at ``out``; returns a summary."""
     store = Store(out)
     env = environment()
+    env["methods"] = {c.method: c.method_origin for c in matrix.cells}  # built-in, distribution or file
     stored = store.finished_statuses()
     todo = select_cells(matrix, stored, rerun)
     run_id = store.start_run(matrix, env, matrix.cells)

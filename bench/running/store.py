@@ -1,8 +1,9 @@
 """The results store: SQLite (standard library) at ``DIR/results.sqlite``.
 
 Tables: ``runs`` (one per ``redbench run``: matrix, start time, environment as JSON),
-``cells`` (one row per finished cell: key, scene, method, parameters, repeat, status, message,
-metrics as JSON, the run it belongs to) and ``series`` (per cell and sample: time, q, target,
+``cells`` (one row per finished cell: key, scene, method, the parameters the matrix set, every
+parameter value used, the method's origin, repeat, status, message, metrics as JSON, the run it
+belongs to) and ``series`` (per cell and sample: time, q, target,
 end point, d_min, clearance, H_v, contacts, step time). A finished cell is written in one
 transaction, so a killed run loses at most the cells in flight.
 """
@@ -26,13 +27,16 @@ CREATE TABLE IF NOT EXISTS runs (
     code_version TEXT, environment TEXT);
 CREATE TABLE IF NOT EXISTS cells (
     key TEXT PRIMARY KEY, run_id INTEGER, scene TEXT, method TEXT, params TEXT, repeat INTEGER,
-    status TEXT, message TEXT, metrics TEXT, wall_s REAL, finished REAL, code_version TEXT);
+    status TEXT, message TEXT, metrics TEXT, wall_s REAL, finished REAL, code_version TEXT,
+    resolved_params TEXT, method_origin TEXT);
 CREATE TABLE IF NOT EXISTS series (
     key TEXT, step INTEGER, t REAL, q TEXT, target TEXT, end_point TEXT, d_min REAL, clearance REAL,
     h REAL, contacts INTEGER, step_s REAL, PRIMARY KEY (key, step));
 CREATE TABLE IF NOT EXISTS run_cells (run_id INTEGER, key TEXT, PRIMARY KEY (run_id, key));
 """
 STATUSES = ("ok", "failed", "timeout", "skipped", "crashed")
+# columns added after the first stores were written: (name, SQL type), added on open if missing
+ADDED_CELL_COLUMNS = (("resolved_params", "TEXT"), ("method_origin", "TEXT"))
 
 
 class Store:
@@ -46,6 +50,10 @@ class Store:
         self.conn.execute("PRAGMA journal_mode=WAL")
         self.conn.execute("PRAGMA synchronous=FULL")
         self.conn.executescript(SCHEMA)
+        present = {row[1] for row in self.conn.execute("PRAGMA table_info(cells)")}
+        for name, kind in ADDED_CELL_COLUMNS:
+            if name not in present:
+                self.conn.execute(f"ALTER TABLE cells ADD COLUMN {name} {kind}")
 
     def close(self) -> None:
         self.conn.close()
@@ -68,10 +76,12 @@ class Store:
         with self.conn:
             self.conn.execute("DELETE FROM series WHERE key = ?", (cell.key,))
             self.conn.execute(
-                "INSERT OR REPLACE INTO cells VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "INSERT OR REPLACE INTO cells (key, run_id, scene, method, params, repeat, status, message, metrics, "
+                "wall_s, finished, code_version, resolved_params, method_origin) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (cell.key, run_id, cell.scene, cell.method, canonical_params(cell.params), cell.repeat, result.status,
                  result.message, json.dumps(result.metrics) if result.metrics else None, result.wall_s, time.time(),
-                 code_version))
+                 code_version, canonical_params(cell.resolved_params), cell.method_origin))
             if result.series is not None:
                 s = result.series
                 self.conn.executemany(
@@ -90,16 +100,18 @@ class Store:
 
     def cells(self, run_id: int | None = None) -> list[dict]:
         """Cell rows (of the matrix of run ``run_id``, or all), sorted by scene, method, params, repeat."""
-        query = "SELECT key, scene, method, params, repeat, status, message, metrics, wall_s FROM cells"
+        query = ("SELECT key, scene, method, params, repeat, status, message, metrics, wall_s, resolved_params, "
+                 "method_origin FROM cells")
         args: tuple = ()
         if run_id is not None:
             query += " WHERE key IN (SELECT key FROM run_cells WHERE run_id = ?)"
             args = (run_id,)
         rows = []
-        for key, scene, method, params, repeat, status, message, metrics, wall_s in self.conn.execute(query, args):
+        for (key, scene, method, params, repeat, status, message, metrics, wall_s, resolved,
+             origin) in self.conn.execute(query, args):
             rows.append({"key": key, "scene": scene, "method": method, "params": params, "repeat": repeat,
                          "status": status, "message": message or "", "metrics": json.loads(metrics) if metrics else {},
-                         "wall_s": wall_s})
+                         "wall_s": wall_s, "resolved_params": resolved or "", "method_origin": origin or ""})
         return sorted(rows, key=lambda r: (r["scene"], r["method"], r["params"], r["repeat"]))
 
     def series(self, key: str) -> Series | None:
