@@ -7,7 +7,7 @@ import textwrap
 import numpy as np
 
 from redbench.cli import main
-from redbench.method.registry import discover_methods, get_method, load_plugin_file, make_method
+from redbench.method.registry import discover_methods, discover_sources, get_method, load_plugin_file, make_method
 from redbench.problem.problem import load_problem
 from redbench.running.conformance import check_method
 from redbench.running.simulate import simulate
@@ -60,7 +60,19 @@ def test_plugin_by_entry_point(tmp_path, monkeypatch):
     methods, unavailable = discover_methods()
     assert "tiny-dls" in methods and "stepwise" in methods
     assert "broken" in unavailable and "DoesNotExist" in unavailable["broken"]
+    source = discover_sources()[0]["tiny-dls"]
+    assert source.origin == "tiny-dls-plugin 0.1 (entry point tiny_dls_plugin:DampedLeastSquares)"
+    assert source.version.startswith("tiny-dls-plugin==0.1 sha256:")  # keys its cells: a new version, new keys
     problem = load_problem("paper-s1")
     trajectory = simulate(problem, get_method("tiny-dls")(damping=1e-4))
     assert trajectory.q.shape == (11, 3)
+    # a second distribution registering the same name: neither wins, the name is unavailable with both named
+    other = tmp_path / "other_plugin-0.2.dist-info"
+    other.mkdir()
+    (other / "METADATA").write_text("Metadata-Version: 2.1\nName: other-plugin\nVersion: 0.2\n")
+    (other / "entry_points.txt").write_text("[redbench.methods]\ntiny-dls = tiny_dls_plugin:DampedLeastSquares\n")
+    methods, unavailable = discover_methods()
+    assert "tiny-dls" not in methods
+    assert "defined twice" in unavailable["tiny-dls"] and "other-plugin" in unavailable["tiny-dls"]
+    assert "tiny-dls-plugin" in unavailable["tiny-dls"]
     sys.modules.pop("tiny_dls_plugin", None)

@@ -119,7 +119,8 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
             timed.append(again.step_seconds)
         step_s = np.median(np.array(timed), axis=0) if timed else trajectory.step_seconds
         series = harness_series(reference, trajectory, step_s)
-        metrics = compute_metrics(series)
+        with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+            metrics = compute_metrics(series)
         bad = non_finite_metrics(metrics)
         if bad:
             return failed(f"non-finite metric(s): {', '.join(f'{m} = {metrics[m]}' for m in bad)}")
