@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -69,7 +70,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"ran {summary.ran} cells ({summary.skipped_stored} already stored), {summary.failures} not ok"
           f"{'; interrupted: every finished cell is stored' if summary.interrupted else ''}", file=sys.stderr)
     print(summary_table(cells_frame(out)))
-    return 130 if summary.interrupted else 0
+    if summary.interrupted:
+        return 143 if summary.signal == "SIGTERM" else 130
+    if summary.crashed:
+        print(f"redbench: {summary.crashed} cell(s) crashed (a bug in a method or the suite; see the messages "
+              f"in the table above)", file=sys.stderr)
+        return 1
+    if args.strict and summary.failures:
+        print(f"redbench: {summary.failures} cell(s) not ok (--strict)", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -100,6 +110,39 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 1 if args.fail_on_regression and len(result.regressions) else 0
 
 
+def positive_seconds(text: str) -> float:
+    """An argparse type: a finite number of seconds > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
+def fraction(text: str) -> float:
+    """An argparse type: a finite number >= 0 (a relative change, 0.05 = 5 %)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="redbench", description="Benchmark redundancy-resolution methods.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -115,12 +158,18 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a benchmark matrix into a results store")
     run.add_argument("matrix", help="matrix name (bench/matrices/) or path to a matrix TOML file")
     run.add_argument("--out", metavar="DIR", help="results directory (default results/<matrix name>/)")
-    run.add_argument("--workers", type=int, default=1, help="worker processes (default 1: in this process)")
-    run.add_argument("--executor", choices=("local", "dask"), default="local")
+    run.add_argument("--workers", type=positive_int, default=1,
+                     help="worker processes (default 1; capped at the processors available)")
+    run.add_argument("--executor", choices=("local", "inline", "dask"), default="local",
+                     help="local: managed worker processes (default); inline: in this process, for debugging; "
+                          "dask: a Dask scheduler")
     run.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster)")
     run.add_argument("--only", metavar="PATTERN", help="run only cells whose id matches (glob or substring)")
     run.add_argument("--rerun", choices=("failed", "all"), help="rerun stored cells: the non-ok ones, or all")
-    run.add_argument("--timeout", type=float, metavar="SECONDS", help="time limit per cell")
+    run.add_argument("--timeout", type=positive_seconds, metavar="SECONDS",
+                     help="time limit per cell (a cell past it is stopped, its worker killed)")
+    run.add_argument("--strict", action="store_true",
+                     help="exit 1 if any cell failed or timed out (crashed cells always give exit 1)")
     run.add_argument("--plugin", action="append", metavar="FILE.py",
                      help="also load methods from this file (repeatable; as the matrix's plugins key)")
     run.set_defaults(func=_cmd_run)
@@ -136,7 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp = sub.add_parser("compare", help="compare two results stores cell by cell")
     cmp.add_argument("a", help="results directory A (before)")
     cmp.add_argument("b", help="results directory B (after)")
-    cmp.add_argument("--threshold", type=float, default=0.05, help="relative change flagged (default 0.05)")
+    cmp.add_argument("--threshold", type=fraction, default=0.05, help="relative change flagged (default 0.05)")
     cmp.add_argument("--timing", action="store_true", help="also compare timing metrics")
     cmp.add_argument("--csv", metavar="FILE", help="write every change to a CSV file")
     cmp.add_argument("--fail-on-regression", action="store_true", help="exit 1 if a regression is flagged")

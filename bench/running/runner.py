@@ -1,27 +1,34 @@
 """The runner: expand a matrix, run the cells not yet stored, store each as it finishes.
 
-Executors: ``local`` with one worker runs cells in this process; with ``--workers N > 1`` a
-process pool; ``dask`` submits to a Dask distributed scheduler (``--scheduler ADDRESS``) or,
-without an address, to a ``LocalCluster`` of N single-threaded worker processes. The same
-``run_cell`` runs everywhere, so results do not depend on the executor (timings do).
-Ctrl-C cancels what is pending; every finished cell is already stored.
+Executors: ``local`` runs cells on ``--workers N`` worker processes managed here
+(``workers.py``: a stuck or dying cell costs its worker, never the run); ``inline`` runs them in
+this process (for debugging and profiling); ``dask`` submits to a Dask distributed scheduler
+(``--scheduler ADDRESS``) or, without an address, to a ``LocalCluster`` of N single-threaded
+worker processes. The same ``run_cell`` runs everywhere, so results do not depend on the
+executor (timings do). Ctrl-C or SIGTERM stops the run with every finished cell stored and no
+worker left behind; one run at a time may write a results folder (a lock file).
 """
 
 from __future__ import annotations
 
+import math
+import os
 import signal
+import sqlite3
 import sys
+import time
 from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
+from redbench.errors import RedbenchError
 from redbench.running.cell import CellResult, run_cell
 from redbench.running.matrix import Cell, Matrix
 from redbench.running.store import Store
 from redbench.running.version import environment
+from redbench.running.workers import hard_deadline, run_in_workers
 
-EXECUTORS = ("local", "dask")
+EXECUTORS = ("local", "inline", "dask")
 RERUN = ("failed", "all")
 
 
@@ -33,6 +40,12 @@ class RunSummary:
     skipped_stored: int
     failures: int
     interrupted: bool
+    crashed: int = 0
+    signal: str | None = None  # "SIGINT" or "SIGTERM" when interrupted
+
+
+class Terminated(Exception):
+    """SIGTERM arrived: stop as on Ctrl-C, every finished cell stored, no worker left behind."""
 
 
 def select_cells(matrix: Matrix, stored: dict[str, str], rerun: str | None) -> list[Cell]:
@@ -43,93 +56,207 @@ def select_cells(matrix: Matrix, stored: dict[str, str], rerun: str | None) -> l
     return [c for c in matrix.cells if c.key not in stored or (rerun == "failed" and stored[c.key] != "ok")]
 
 
-def _local(cells: list[Cell], timeout: float | None) -> Iterator[tuple[Cell, CellResult]]:
+def max_workers() -> int:
+    """The processors this process may use (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return max(1, os.cpu_count() or 1)
+
+
+def check_workers(workers: int) -> int:
+    """``workers`` if it is at least 1, capped at the processors available (a note says so)."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise RedbenchError(f"--workers must be a positive integer, got {workers!r}")
+    cap = max_workers()
+    if workers > cap:
+        print(f"redbench: --workers {workers} capped at {cap} (the processors available)", file=sys.stderr)
+    return min(workers, cap)
+
+
+def _inline(cells: list[Cell], timeout: float | None) -> Iterator[tuple[Cell, CellResult]]:
     for cell in cells:
         yield cell, run_cell(cell, timeout)
 
 
-def _pool(cells: list[Cell], timeout: float | None, workers: int) -> Iterator[tuple[Cell, CellResult]]:
-    # Workers ignore SIGINT: Ctrl-C is handled here, so an interrupted cell is never stored.
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN))
-    futures = {pool.submit(run_cell, cell, timeout): cell for cell in cells}
-    try:
-        for future in as_completed(futures):
-            cell = futures[future]
-            try:
-                yield cell, future.result()
-            except Exception as exc:  # the worker process died
-                message = f"worker died: {type(exc).__name__}: {exc}"
-                yield cell, CellResult(cell.key, "crashed", message, None, None, 0.0)
-    finally:
-        for future in futures:
-            future.cancel()
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
 def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str | None
           ) -> Iterator[tuple[Cell, CellResult]]:
-    from dask.distributed import Client, LocalCluster
-    from dask.distributed import as_completed as dask_completed
+    """Cells as Dask tasks, one at a time per worker: each is handed to an idle worker, so its
+    deadline counts from its start. A task past its hard deadline is cancelled and its worker
+    restarted (the cell is ``timeout``); a task whose worker died is ``crashed`` (a LocalCluster
+    does not retry it; an external scheduler's ``allowed-failures`` decides)."""
+    import dask
+    from dask.distributed import Client, LocalCluster, wait
 
     cluster = None
-    if scheduler:
-        client = Client(scheduler)
-    else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
     try:
-        futures = {client.submit(run_cell, cell, timeout, key=f"cell-{cell.key}", pure=False): cell for cell in cells}
-        for future in dask_completed(list(futures)):
-            cell = futures[future]
+        if scheduler:
+            client = Client(scheduler, timeout=10)
+        else:
+            with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+                client = Client(cluster)
+    except (OSError, TimeoutError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise RedbenchError(f"cannot reach the Dask scheduler {scheduler or '(local)'}: {exc}") from None
+    limit = hard_deadline(timeout)
+    pending = list(reversed(cells))
+    running: dict = {}  # future -> (cell, worker address, start)
+    submitted = 0
+    try:
+        while pending or running:
+            busy = {address for _, address, _ in running.values()}
+            idle = [a for a in client.scheduler_info()["workers"] if a not in busy]
+            if not idle and not running:
+                client.wait_for_workers(1, timeout=120)
+                continue
+            for address in idle:
+                if not pending:
+                    break
+                cell = pending.pop()
+                submitted += 1
+                future = client.submit(run_cell, cell, timeout, key=f"cell-{cell.key}-{submitted}", pure=False,
+                                       workers=[address], allow_other_workers=True)
+                running[future] = (cell, address, time.monotonic())
             try:
-                yield cell, future.result()
-            except Exception as exc:
-                yield cell, CellResult(cell.key, "crashed", f"dask task failed: {type(exc).__name__}: {exc}", None,
-                                       None, 0.0)
+                done = wait(list(running), timeout=0.1, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                done = set()
+            for future in done:
+                cell, _, start = running.pop(future)
+                try:
+                    yield cell, future.result()
+                except Exception as exc:
+                    yield cell, CellResult(cell.key, "crashed", f"the Dask worker died or the task failed: "
+                                           f"{type(exc).__name__}: {exc}", None, None, time.monotonic() - start)
+            now = time.monotonic()
+            for future, (cell, address, start) in list(running.items()):
+                if limit is None or now - start < limit:
+                    continue
+                del running[future]
+                future.cancel()
+                client.restart_workers([address], raise_for_error=False)
+                message = (f"cell did not finish within its time limit ({timeout:g} s); its Dask worker was "
+                           f"restarted after {now - start:.3g} s")
+                yield cell, CellResult(cell.key, "timeout", message, None, None, now - start)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
 
 
+class _FolderLock:
+    """An exclusive lock on ``DIR/.redbench.lock`` for the duration of a run (``fcntl.flock``): a second
+    run on the same folder is refused at once instead of computing every cell twice."""
+
+    def __init__(self, directory: Path):
+        self.path = directory / ".redbench.lock"
+
+    def __enter__(self):
+        import fcntl
+
+        try:
+            self.file = open(self.path, "a+")  # noqa: SIM115 (held for the whole run)
+        except OSError as exc:
+            raise RedbenchError(f"cannot write to {self.path.parent}: {exc.strerror or exc}") from None
+        try:
+            fcntl.flock(self.file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self.file.seek(0)
+            holder = self.file.read().strip() or "another process"
+            self.file.close()
+            raise RedbenchError(f"{self.path.parent} is being written by another redbench run ({holder}); wait "
+                                f"for it to finish or give another --out") from None
+        self.file.seek(0)
+        self.file.truncate()
+        self.file.write(f"pid {os.getpid()}")
+        self.file.flush()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.file.close()
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
 def run_matrix(matrix: Matrix, out: str | Path, *, workers: int = 1, executor: str = "local",
                scheduler: str | None = None, rerun: str | None = None, timeout: float | None = None,
                progress: bool = True, on_result: Callable[[Cell, CellResult], None] | None = None) -> RunSummary:
-    """Run every cell of ``matrix`` not yet in the store at ``out``; returns a summary."""
+    """Run every cell of ``matrix`` not yet in the store at ``out``; returns a summary.
+
+    Executors: ``local`` (worker processes managed here, ``workers`` of them), ``inline`` (this
+    process: no protection from a step that never returns or kills its process; for debugging),
+    ``dask``. A store write that fails stops the run at once with a :class:`RedbenchError`; the
+    cells stored before it are kept."""
+    if executor not in EXECUTORS:
+        raise RedbenchError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
+    if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
+        raise RedbenchError(f"--timeout must be a positive number of seconds, got {timeout!r}")
+    workers = check_workers(workers) if executor != "dask" or not scheduler else workers
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise RedbenchError(f"--out {out} is a file, not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RedbenchError(f"cannot create the results directory {out}: {exc.strerror or exc}") from None
+    with _FolderLock(out):
+        return _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progress, on_result)
+
+
+def _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progress, on_result) -> RunSummary:
     store = Store(out)
     env = environment()
     env["methods"] = {c.method: c.method_origin for c in matrix.cells}  # built-in, distribution or file
-    stored = store.finished_statuses()
-    todo = select_cells(matrix, stored, rerun)
-    run_id = store.start_run(matrix, env, matrix.cells)
+    try:
+        stored = store.finished_statuses()
+        todo = select_cells(matrix, stored, rerun)
+        run_id = store.start_run(matrix, env, matrix.cells)
+    except sqlite3.Error as exc:
+        store.close()
+        raise RedbenchError(f"cannot use the store {store.path}: {exc}") from None
     if executor == "dask":
-        results = _dask(todo, timeout, max(1, workers), scheduler)
-    elif workers > 1:
-        results = _pool(todo, timeout, workers)
+        results = _dask(todo, timeout, workers, scheduler)
+    elif executor == "inline":
+        results = _inline(todo, timeout)
     else:
-        results = _local(todo, timeout)
+        results = run_in_workers(todo, timeout, workers)
     bar = None
     if progress and todo:
         from tqdm import tqdm
 
         bar = tqdm(total=len(todo), unit="cell", file=sys.stderr, dynamic_ncols=True)
-    ran = failures = 0
-    interrupted = False
+    ran = failures = crashed = 0
+    interrupted, caught = False, None
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         for cell, result in results:
-            store.write(run_id, cell, result, env["code_version"])
+            try:
+                store.write(run_id, cell, result, env["code_version"])
+            except (sqlite3.Error, OSError) as exc:
+                raise RedbenchError(f"cannot store cell {cell.id} in {store.path}: {exc}; stopped there, the "
+                                    f"{ran} cells stored before it are kept") from None
             ran += 1
             failures += result.status not in ("ok", "skipped")
+            crashed += result.status == "crashed"
             if on_result:
                 on_result(cell, result)
             if bar:
                 bar.set_postfix(failures=failures, last=cell.id[:40])
                 bar.update(1)
     except KeyboardInterrupt:
-        interrupted = True
-        results.close()
+        interrupted, caught = True, "SIGINT"
+    except Terminated:
+        interrupted, caught = True, "SIGTERM"
     finally:
+        signal.signal(signal.SIGTERM, previous)
+        results.close()
         if bar:
             bar.close()
         store.close()
-    return RunSummary(Path(out), len(matrix.cells), ran, len(matrix.cells) - len(todo), failures, interrupted)
+    return RunSummary(out, len(matrix.cells), ran, len(matrix.cells) - len(todo), failures, interrupted, crashed,
+                      caught)

@@ -1,0 +1,56 @@
+"""Fault-injecting test plugins: a step that never returns, a method that ends its own process
+with ``os._exit`` or a segmentation fault, and a method that fails (a result, not an error)."""
+
+import ctypes
+import os
+import time
+
+import numpy as np
+
+from redbench import MethodFailure, Method, Param
+
+
+class _Still(Method):
+    """Stays at q0 until step ``at``."""
+
+    params = (Param("at", int, 2, "", "the step at which the fault happens", low=1),)
+
+    def reset(self, problem, q0):
+        self.q, self.k = np.array(q0, float), 0
+
+    def step(self, target, t, dt):
+        self.k += 1
+        if self.k == self.p["at"]:
+            self.fault()
+        return self.q.copy()
+
+    def fault(self):
+        raise NotImplementedError
+
+
+class Hangs(_Still):
+    name = "hangs"
+
+    def fault(self):
+        time.sleep(3600)
+
+
+class Exits(_Still):
+    name = "exits"
+
+    def fault(self):
+        os._exit(3)
+
+
+class Segfaults(_Still):
+    name = "segfaults"
+
+    def fault(self):
+        ctypes.string_at(0)  # reads address 0: SIGSEGV
+
+
+class Fails(_Still):
+    name = "fails"
+
+    def fault(self):
+        raise MethodFailure("no configuration at this step (by design)")
