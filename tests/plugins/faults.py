@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from redbench import MethodFailure, Method, Param
+from redbench import Method, MethodFailure, Param
 
 
 class _Still(Method):
