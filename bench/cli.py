@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sqlite3
 import sys
 from pathlib import Path
 
@@ -11,12 +12,19 @@ from redbench.errors import RedbenchError
 
 
 def _cmd_scenes(args: argparse.Namespace) -> int:
+    """Every scene file, the broken ones named with their error (exit 1 if there is one)."""
     from redbench.problem.scene import read_scene, scene_names
 
+    broken = 0
     for name in scene_names():
-        scene = read_scene(name)
+        try:
+            scene = read_scene(name)
+        except RedbenchError as exc:
+            broken += 1
+            print(f"{name:<20} (broken: {exc})")
+            continue
         print(f"{name:<20} {scene.robot:<20} {scene.description}")
-    return 0
+    return 1 if broken else 0
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
@@ -199,6 +207,13 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except RedbenchError as exc:
         print(f"redbench: error: {exc}", file=sys.stderr)
+        return 2
+    except sqlite3.DatabaseError as exc:  # a store damaged under a reader
+        print(f"redbench: error: the results store cannot be read: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a path given on the command line: missing, a directory, not writable
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"redbench: error: cannot use{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
 
 

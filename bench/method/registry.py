@@ -20,7 +20,7 @@ from redbench.errors import RedbenchError, UnknownNameError
 from redbench.method.interface import Method
 
 GROUP = "redbench.methods"
-BUILTIN_DISTRIBUTION = "redbench"
+BUILTIN_MODULE_PREFIX = "redbench.methods."
 
 
 class MethodSource(NamedTuple):
@@ -46,11 +46,20 @@ def _file_digest(path: str | Path | None) -> str:
         return "sha256:unknown"
 
 
-def _entry_point_source(ep, cls: type[Method]) -> MethodSource:
+def _is_builtin(ep) -> bool:
+    """An entry point of the suite's own methods (cheap: no metadata parsing)."""
+    return ep.value.startswith(BUILTIN_MODULE_PREFIX)
+
+
+def _distribution(ep) -> tuple[str, str]:
     dist = getattr(ep, "dist", None)
-    name, version = (dist.metadata["Name"], dist.version) if dist is not None else ("unknown", "unknown")
-    if name == BUILTIN_DISTRIBUTION:
+    return (dist.metadata["Name"], dist.version) if dist is not None else ("unknown", "unknown")
+
+
+def _entry_point_source(ep, cls: type[Method]) -> MethodSource:
+    if _is_builtin(ep):
         return MethodSource(cls, "built-in", "")
+    name, version = _distribution(ep)
     try:
         module_file = inspect.getsourcefile(cls)
     except TypeError:
@@ -66,8 +75,7 @@ def discover_sources() -> tuple[dict[str, MethodSource], dict[str, str]]:
     unavailable: dict[str, str] = {}
     seen: dict[str, str] = {}
     for ep in entry_points(group=GROUP):
-        dist = getattr(ep, "dist", None)
-        where = f"{dist.metadata['Name'] if dist is not None else 'unknown'} (entry point {ep.value})"
+        where = "redbench (built-in)" if _is_builtin(ep) else f"{_distribution(ep)[0]} (entry point {ep.value})"
         if ep.name in seen:
             unavailable[ep.name] = f"defined twice: by {seen[ep.name]} and by {where}; uninstall or rename one"
             sources.pop(ep.name, None)

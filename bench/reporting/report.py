@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from redbench.errors import RedbenchError
 from redbench.reporting import figures
 from redbench.reporting.claims import evaluate_claims
 from redbench.reporting.document import Document, Figure, Heading, Paragraph, Table
@@ -139,6 +140,9 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
     view = ResultsView(directory)
     try:
         cells = view.cells
+        if cells.empty:
+            raise RedbenchError(f"{directory / 'results.sqlite'}: the latest run (matrix {view.run['matrix']!r}) has "
+                                f"no cells; run a matrix that has cells first")
         doc = Document(f"redbench report: {view.run['matrix']}")
         doc.add(header_table(view, cells))
 

@@ -20,7 +20,7 @@ class ResultsView:
         self.directory = Path(directory)
         if not (self.directory / "results.sqlite").is_file():
             raise RedbenchError(f"no results store at {self.directory / 'results.sqlite'}")
-        self.store = Store(self.directory)
+        self.store = Store(self.directory, readonly=True)
         self.run = self.store.latest_run()
         if self.run is None:
             raise RedbenchError(f"{self.directory / 'results.sqlite'} holds no run")

@@ -84,7 +84,7 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
     (``Problem.private_copy``): the measurements use the harness's own robot, geometry and
     criterion, whatever a method does to its copy; a method that changed its copy fails the cell,
     naming what it changed. A non-finite metric fails the cell too, naming the metric."""
-    from redbench.method.registry import load_plugin_file, make_method
+    from redbench.method.registry import get_method, load_plugin_file
     from redbench.problem.problem import load_problem
 
     start = time.monotonic()
@@ -98,7 +98,8 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
         reference = load_problem(cell.scene_path)
         pristine = problem_fingerprint(reference)
         params = cell.resolved_params or {**reference.method_defaults(cell.method), **cell.params}
-        make = lambda: make_method(cell.method, None, plugins=plugins, **params)  # noqa: E731
+        cls = get_method(cell.method, plugins)
+        make = lambda: cls(**params)  # noqa: E731
         method = make()
         reason = type(method).cannot_run(reference.private_copy())
         if reason:

@@ -19,7 +19,7 @@ def cells_frame(directory: str | Path, all_runs: bool = False) -> pd.DataFrame:
     path = Path(directory) / "results.sqlite"
     if not path.is_file():
         raise RedbenchError(f"no results store at {path}")
-    store = Store(directory)
+    store = Store(directory, readonly=True)
     try:
         latest = store.latest_run()
         rows = store.cells(None if all_runs or latest is None else latest["id"])

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from redbench.errors import RedbenchError
 from redbench.running.cell import CellResult
 from redbench.running.matrix import Cell, canonical_params
 from redbench.running.metrics import Series
@@ -40,23 +41,41 @@ ADDED_CELL_COLUMNS = (("resolved_params", "TEXT"), ("method_origin", "TEXT"))
 
 
 class Store:
-    """A results store in ``directory`` (created if missing)."""
+    """A results store in ``directory``: created if missing, or opened ``readonly`` (reports,
+    exports and comparisons never write; a read-only file or folder is fine for them). A file that
+    is not a redbench store raises :class:`RedbenchError` naming it."""
 
-    def __init__(self, directory: str | Path):
+    def __init__(self, directory: str | Path, readonly: bool = False):
         self.directory = Path(directory)
-        self.directory.mkdir(parents=True, exist_ok=True)
         self.path = self.directory / "results.sqlite"
-        self.conn = sqlite3.connect(self.path, timeout=60)
-        self.conn.execute("PRAGMA journal_mode=WAL")
-        self.conn.execute("PRAGMA synchronous=FULL")
-        self.conn.executescript(SCHEMA)
-        present = {row[1] for row in self.conn.execute("PRAGMA table_info(cells)")}
-        for name, kind in ADDED_CELL_COLUMNS:
-            if name not in present:
-                self.conn.execute(f"ALTER TABLE cells ADD COLUMN {name} {kind}")
+        try:
+            if readonly:
+                self.conn = _open_readonly(self.path)
+            else:
+                self.directory.mkdir(parents=True, exist_ok=True)
+                self.conn = sqlite3.connect(self.path, timeout=60)
+                self.conn.execute("PRAGMA journal_mode=WAL")
+                self.conn.execute("PRAGMA synchronous=FULL")
+                self.conn.executescript(SCHEMA)
+            present = {row[1] for row in self.conn.execute("PRAGMA table_info(cells)")}
+            if not present:
+                raise RedbenchError(f"{self.path} holds no redbench results (no cells table)")
+            for name, kind in ADDED_CELL_COLUMNS:
+                if name not in present and not readonly:
+                    self.conn.execute(f"ALTER TABLE cells ADD COLUMN {name} {kind}")
+            self.columns = present | {name for name, _ in ADDED_CELL_COLUMNS if not readonly}
+        except sqlite3.DatabaseError as exc:
+            raise RedbenchError(f"{self.path} is not a usable redbench store ({exc}); give another folder or move "
+                                f"the file away") from None
+        except OSError as exc:
+            raise RedbenchError(f"cannot open the store {self.path}: {exc.strerror or exc}") from None
 
     def close(self) -> None:
         self.conn.close()
+
+    def _column(self, name: str) -> str:
+        """``name``, or NULL for a column an older store does not have (opened read-only)."""
+        return name if name in self.columns else f"NULL AS {name}"
 
     def start_run(self, matrix, environment: dict, cells: tuple[Cell, ...]) -> int:
         with self.conn:
@@ -100,8 +119,8 @@ class Store:
 
     def cells(self, run_id: int | None = None) -> list[dict]:
         """Cell rows (of the matrix of run ``run_id``, or all), sorted by scene, method, params, repeat."""
-        query = ("SELECT key, scene, method, params, repeat, status, message, metrics, wall_s, resolved_params, "
-                 "method_origin FROM cells")
+        query = ("SELECT key, scene, method, params, repeat, status, message, metrics, wall_s, "
+                 f"{self._column('resolved_params')}, {self._column('method_origin')} FROM cells")
         args: tuple = ()
         if run_id is not None:
             query += " WHERE key IN (SELECT key FROM run_cells WHERE run_id = ?)"
@@ -127,3 +146,18 @@ class Store:
 
     def integrity(self) -> str:
         return self.conn.execute("PRAGMA integrity_check").fetchone()[0]
+
+
+def _open_readonly(path: Path) -> sqlite3.Connection:
+    """A read-only connection; a store in a read-only folder (no -shm file can be made) is opened
+    as immutable."""
+    if not path.is_file():
+        raise RedbenchError(f"no results store at {path}")
+    try:
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=60)
+        conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+        return conn
+    except sqlite3.OperationalError:
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?immutable=1", uri=True)
+        conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+        return conn

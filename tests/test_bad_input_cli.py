@@ -1,0 +1,147 @@
+"""Bad input at the command line: one clear line naming the file and what to do, exit 2, no
+traceback, and results already stored never lost."""
+
+import shutil
+import sqlite3
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from redbench.running.store import Store
+from tests.synthetic import make_series, write_store
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def redbench(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "redbench.cli", *args], capture_output=True, text=True, timeout=300,
+                          cwd=cwd)
+
+
+def one_line_error(proc: subprocess.CompletedProcess, *fragments: str) -> None:
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert "Traceback" not in proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if "error" in line]
+    assert len(errors) == 1, proc.stderr
+    for fragment in fragments:
+        assert fragment in errors[0], errors[0]
+
+
+@pytest.fixture
+def store_dir(tmp_path) -> Path:
+    import numpy as np
+
+    ramp = np.linspace(0, 1, 11)[:, None] * np.array([[0.1, 0.2, 0.3]])
+    return write_store(tmp_path / "store", [("paper-s1", "gpm", {}, make_series(ramp), "ok")])
+
+
+def one_cell_matrix(tmp_path: Path) -> Path:
+    path = tmp_path / "one.toml"
+    path.write_text('name = "one"\ntiming_repeats = 0\n[[groups]]\nscenes = ["paper-s1"]\nmethods = ["gpm"]\n')
+    return path
+
+
+def test_out_is_a_file(tmp_path):
+    (tmp_path / "file").write_text("x")
+    one_line_error(redbench("run", str(one_cell_matrix(tmp_path)), "--out", str(tmp_path / "file")),
+                   "is a file, not a directory")
+
+
+def test_out_unwritable_as_root_too(tmp_path):
+    blocker = tmp_path / "blocker"
+    blocker.write_text("x")  # a file where a folder should be: no user can create below it
+    one_line_error(redbench("run", str(one_cell_matrix(tmp_path)), "--out", str(blocker / "sub")),
+                   "cannot create the results directory")
+
+
+@pytest.mark.parametrize("content", [b"not a database at all" * 100, b"SQLite format 3\x00" + b"\xff" * 200])
+def test_a_store_that_is_not_sqlite(tmp_path, content):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.sqlite").write_bytes(content)
+    for args in (["run", str(one_cell_matrix(tmp_path)), "--out", str(out)], ["export", str(out), "--csv", "x.csv"],
+                 ["report", str(out)]):
+        proc = redbench(*args, cwd=tmp_path)
+        one_line_error(proc, str(out / "results.sqlite"))
+    assert (out / "results.sqlite").read_bytes() == content  # never overwritten
+
+
+def test_a_truncated_store(tmp_path, store_dir):
+    data = (store_dir / "results.sqlite").read_bytes()
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "results.sqlite").write_bytes(data[: len(data) // 3])
+    for args in (["export", str(broken), "--csv", str(tmp_path / "x.csv")], ["report", str(broken)]):
+        one_line_error(redbench(*args), "results")
+
+
+def test_a_read_only_store_can_be_exported_and_reported(tmp_path, store_dir):
+    for path in store_dir.iterdir():
+        path.chmod(stat.S_IRUSR)
+    csv = tmp_path / "cells.csv"
+    proc = redbench("export", str(store_dir), "--csv", str(csv))
+    assert proc.returncode == 0, proc.stderr
+    assert "paper-s1,gpm" in csv.read_text()
+    for path in store_dir.iterdir():
+        path.chmod(stat.S_IRUSR | stat.S_IWUSR)
+
+
+@pytest.mark.parametrize("target", ["dir", "missing/dir/x.csv"])
+def test_export_to_a_directory_or_missing_folder(tmp_path, store_dir, target):
+    (tmp_path / "dir").mkdir()
+    one_line_error(redbench("export", str(store_dir), "--csv", str(tmp_path / target)), "cannot use")
+
+
+def test_no_store_at_all(tmp_path):
+    for args in (["export", str(tmp_path), "--csv", "x.csv"], ["report", str(tmp_path)],
+                 ["compare", str(tmp_path), str(tmp_path)]):
+        one_line_error(redbench(*args, cwd=tmp_path), "no results store at")
+
+
+def test_report_on_a_run_with_no_cells(tmp_path):
+    matrix = tmp_path / "none.toml"
+    matrix.write_text('name = "none"\n[filters]\nexclude = ["*"]\n[[groups]]\nscenes = ["paper-s1"]\n'
+                      'methods = ["gpm"]\n')
+    assert redbench("run", str(matrix), "--out", str(tmp_path / "out")).returncode == 0
+    one_line_error(redbench("report", str(tmp_path / "out")), "no cells", "run a matrix")
+
+
+def test_a_plugin_file_that_fails_to_import(tmp_path):
+    plugin = tmp_path / "broken.py"
+    plugin.write_text("import does_not_exist\n")
+    one_line_error(redbench("run", str(one_cell_matrix(tmp_path)), "--plugin", str(plugin), "--out",
+                            str(tmp_path / "out")), "broken.py cannot be imported", "does_not_exist")
+    one_line_error(redbench("list", "methods", "--plugin", str(plugin)), "cannot be imported")
+
+
+def test_a_dask_scheduler_that_is_not_there(tmp_path):
+    proc = redbench("run", str(one_cell_matrix(tmp_path)), "--out", str(tmp_path / "out"), "--executor", "dask",
+                    "--scheduler", "tcp://127.0.0.1:9")
+    one_line_error(proc, "cannot reach the Dask scheduler tcp://127.0.0.1:9")
+
+
+def test_scenes_lists_the_good_and_names_the_broken(tmp_path, monkeypatch):
+    scenes = tmp_path / "scenes"
+    shutil.copytree(ROOT / "robots" / "scenes", scenes)
+    (scenes / "zz-broken.toml").write_text("robot = 5\n")
+    from redbench.cli import main
+    from redbench.problem import scene
+
+    monkeypatch.setattr(scene, "SCENES_DIR", scenes)
+    assert main(["scenes"]) == 1
+
+
+def test_stored_results_survive_a_bad_second_command(tmp_path):
+    out = tmp_path / "out"
+    assert redbench("run", str(one_cell_matrix(tmp_path)), "--out", str(out)).returncode == 0
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[groups]]\nscenes = "paper-s1"\nmethods = ["gpm"]\n')
+    one_line_error(redbench("run", str(bad), "--out", str(out)), "bad.toml", "groups[0].scenes")
+    store = Store(out, readonly=True)
+    assert [c["status"] for c in store.cells()] == ["ok"]
+    store.close()
+    with sqlite3.connect(out / "results.sqlite") as conn:
+        assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
