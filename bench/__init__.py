@@ -53,6 +53,7 @@ _PUBLIC = {
     "load_plugin_file": "redbench.method.registry",
     "make_method": "redbench.method.registry",
     "check_method": "redbench.running.conformance",
+    "check_method_everywhere": "redbench.running.conformance",
     "simulate": "redbench.running.simulate",
     "Trajectory": "redbench.running.simulate",
     # reading results (notebooks)

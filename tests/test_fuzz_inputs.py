@@ -5,6 +5,7 @@ non-finite, huge or malformed ones)."""
 import copy
 import json
 import math
+import os
 import tomllib
 
 import pytest
@@ -70,8 +71,10 @@ def mutated(draw, documents: dict) -> dict:
     return doc
 
 
-FUZZ = settings(max_examples=int(__import__("os").environ.get("FUZZ_EXAMPLES", "120")), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                                                         HealthCheck.too_slow])
+# FUZZ_EXAMPLES=3000 for a longer search (the default keeps the suite fast)
+EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "120"))
+FUZZ = settings(max_examples=EXAMPLES, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
 @FUZZ

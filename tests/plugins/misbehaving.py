@@ -6,10 +6,11 @@ clean run of it is ok; the harness must catch the misbehaviour, never store it a
 
 import numpy as np
 
-from redbench import Method, Param
+from redbench import Method, Param, Requirements
 
 
 class _Tracker(Method):
+    requires = Requirements(analytic_manifold=True)
     params = (Param("at", int, 3, "", "the step at which to misbehave", low=1),)
 
     def reset(self, problem, q0):
