@@ -49,17 +49,15 @@ def _cmd_list(args: argparse.Namespace) -> int:
             matrix = load_matrix(name)
             print(f"{name:<12} {len(matrix.cells):>5} cells  {matrix.description}")
         return 0
-    from redbench.method.registry import discover_methods, load_plugin_file
+    from redbench.method.registry import method_sources
 
-    methods, unavailable = discover_methods()
-    for plugin in args.plugin or []:
-        methods.update(load_plugin_file(plugin))
-    for name in sorted(set(methods) | set(unavailable)):
+    sources, unavailable = method_sources(args.plugin or ())
+    for name in sorted(set(sources) | set(unavailable)):
         if name in unavailable:
             print(f"{name}  (cannot load: {unavailable[name]})")
             continue
-        cls = methods[name]
-        print(f"{name}: {cls.summary}")
+        cls = sources[name].cls
+        print(f"{name}: {cls.summary}  [{sources[name].origin}]")
         for param in cls.params:
             print(f"    {param.describe()}")
     return 0

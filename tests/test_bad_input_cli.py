@@ -145,3 +145,31 @@ def test_stored_results_survive_a_bad_second_command(tmp_path):
     store.close()
     with sqlite3.connect(out / "results.sqlite") as conn:
         assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+
+def test_report_markdown_shows_stored_text_as_text(tmp_path):
+    import numpy as np
+
+    from redbench.running.cell import CellResult
+    from redbench.running.matrix import Cell, cell_key
+    from redbench.running.metrics import compute_metrics
+    from tests.synthetic import ENV, FakeMatrix
+
+    ramp = np.linspace(0, 1, 11)[:, None] * np.array([[0.1, 0.2, 0.3]])
+    store = Store(tmp_path / "s")
+    evil = "<script>alert(1)</script>"
+    cells = [Cell("paper-s1", "paper-s1", "gpm", {}, 0, 0, cell_key(b"a", "gpm", {}, 0, "t")),
+             Cell("paper-s1", "paper-s1", evil, {}, 0, 0, cell_key(b"a", evil, {}, 0, "t"))]
+    run = store.start_run(FakeMatrix(), ENV, tuple(cells))
+    series = make_series(ramp)
+    store.write(run, cells[0], CellResult(cells[0].key, "ok", "", compute_metrics(series), series, 0.0), "t")
+    store.write(run, cells[1], CellResult(cells[1].key, "failed", f"bad | input\nsecond line {evil}", None, None, 0.0),
+                "t")
+    store.close()
+    assert redbench("report", str(tmp_path / "s")).returncode == 0
+    md = (tmp_path / "s" / "report.md").read_text()
+    html = (tmp_path / "s" / "report.html").read_text()
+    assert "<script>" not in md and "&lt;script&gt;alert(1)&lt;/script&gt;" in md
+    assert "<script>" not in html
+    row = next(line for line in md.splitlines() if "second line" in line)
+    assert row.startswith("| paper-s1 |") and "bad \\| input second line" in row  # one table row, pipe escaped

@@ -87,8 +87,10 @@ def test_shipped_matrices_expand():
      "groups[0].params.gpm-adaptive", "outside [-1.0, -0.2]"),
     ('name = "../../etc"\n[[groups]]\nscenes = ["paper-s1"]\nmethods = ["gpm"]\n', "name", "not a plain name"),
     ('[[groups]]\nscenes = ["paper-s1"]\nmethods = ["gpm"]\n[groups.params.gpm]\nk = ' + str(list(range(400)))
-     + '\nfeedback = ' + str([float(i) for i in range(300)]) + '\n', "groups[0].params.gpm.k",
-     "more than 100000 cells"),
+     + '\nfeedback = ' + str([float(i) for i in range(300)]) + '\n', "groups[0].params.gpm",
+     "the grid expands to 120000 parameter sets"),
+    ('repeats = 1000\n[[groups]]\nscenes = ["*"]\nmethods = ["*"]\n[groups.params.gpm]\nk = ' + str(list(range(50)))
+     + '\n', "groups[0]", "cells (with repeats) by this group; at most 100000"),
     ('[[groups]]\nscenes = ["paper-s1"]\nmethods = ["gpm"]\n[groups.params.qp]\nsolver = ["daqp"]\n',
      "groups[0].params.qp", "not in this group's methods"),
     ('[[groups]]\nscene = ["paper-s1"]\n', "groups[0].scene", "unknown key"),

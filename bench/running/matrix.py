@@ -25,6 +25,7 @@ import fnmatch
 import hashlib
 import itertools
 import json
+import math
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -109,13 +110,12 @@ def _expand_grid(reader: TableReader, method: str) -> list[dict[str, Any]]:
     grid = reader.sub(method)
     names = sorted(grid.table)
     values = [grid.table[n] if isinstance(grid.table[n], list) else [grid.table[n]] for n in names]
-    count = 1
     for n, v in zip(names, values):
         if not v:
             raise grid.fail(n, "an empty list expands to no cells")
-        count *= len(v)
-        if count > MAX_CELLS:
-            raise grid.fail(n, f"the grid expands to more than {MAX_CELLS} cells")
+    count = math.prod(len(v) for v in values)
+    if count > MAX_CELLS:
+        raise grid.fail(None, f"the grid expands to {count} parameter sets; at most {MAX_CELLS} cells")
     return [dict(zip(names, combo)) for combo in itertools.product(*values)]
 
 
@@ -185,7 +185,8 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
         grids = {m: _expand_grid(params, m) if m in params.table else [{}] for m in method_list}
         expanded += len(scene_list) * sum(len(v) for v in grids.values()) * repeats
         if expanded > MAX_CELLS:
-            raise group.fail(None, f"the matrix expands to {expanded} cells or more; at most {MAX_CELLS}")
+            raise group.fail(None, f"the matrix expands to {expanded} cells (with repeats) by this group; at most "
+                                   f"{MAX_CELLS}")
         for scene in scene_list:
             try:
                 scene_path = resolve_scene_path(scene if not str(scene).endswith(".toml") else path.parent / scene)
