@@ -116,37 +116,25 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 1 if args.fail_on_regression and len(result.regressions) else 0
 
 
-def positive_seconds(text: str) -> float:
-    """An argparse type: a finite number of seconds > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return value
+def _argument_type(convert, valid, expected: str):
+    """An argparse type: ``convert(text)`` that ``valid`` accepts, else "expected …, got 'text'"."""
+
+    def parse(text: str):
+        try:
+            value = convert(text)
+        except ValueError:
+            value = None
+        if value is None or not valid(value):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+        return value
+
+    parse.__name__ = expected
+    return parse
 
 
-def fraction(text: str) -> float:
-    """An argparse type: a finite number >= 0 (a relative change, 0.05 = 5 %)."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
-
-
-def positive_int(text: str) -> int:
-    """An argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
+positive_seconds = _argument_type(float, lambda v: math.isfinite(v) and v > 0, "a positive number of seconds")
+fraction = _argument_type(float, lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0")
+positive_int = _argument_type(int, lambda v: v >= 1, "a positive integer")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -48,6 +48,16 @@ def test_unknown_robot_names_file_key_and_known_robots(tmp_path):
     ("to = [146.6, 10]", "to = [146.6]", "path.segments[0].to", "expected a list of 2 or 3 numbers"),
     ('q0 = ["pi/6", "pi/6", "pi/2"]', 'q0 = ["pi/6", "half", "pi/2"]', "q0", "expected a number or an angle"),
     ("[criterion]", "[criterio]", "criterio", "unknown key"),
+    # every number finite and within its bound
+    ("centre = [85, 60]", "centre = [nan, 60]", "obstacles[0].centre", "finite"),
+    ("centre = [85, 60]", "centre = [85, inf]", "obstacles[0].centre", "finite"),
+    ("k_p = 1.0", "k_p = inf", "criterion.k_p", "finite"),
+    ("lambda = 45.0", "lambda = nan", "criterion.lambda", "finite"),
+    ("duration = 1.0", "duration = nan", "path.duration", "finite"),
+    ("centre = [85, 60]", "centre = [85, 1e9]", "obstacles[0].centre", "within ±100000"),
+    ("parts = 10", "parts = 10000000", "path.parts", "integer in [1, 100000]"),
+    ('q0 = ["pi/6", "pi/6", "pi/2"]', 'q0 = ["pi/0", "pi/6", "pi/2"]', "q0", "divides by zero"),
+    ('q0 = ["pi/6", "pi/6", "pi/2"]', 'q0 = [1e300, "pi/6", "pi/2"]', "q0", "within ±100"),
 ])
 def test_malformed_scene_names_file_and_key(tmp_path, old, new, key, fragment):
     assert old in S1

@@ -77,29 +77,31 @@ FUZZ = settings(max_examples=EXAMPLES, deadline=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
-@FUZZ
-@given(doc=mutated(SCENES))
-def test_mutated_scenes_load_or_give_a_redbench_error(tmp_path, doc):
+def loads_or_names_the_file(loader, tmp_path, doc):
+    """``loader`` on the document written to a file: its result, or None for a RedbenchError that
+    names the file (or an unknown name); any other exception fails the test."""
     path = tmp_path / "fuzzed.toml"
     path.write_text(toml_document(doc))
     try:
-        load_problem(path)
+        return loader(path)
     except RedbenchError as exc:
-        assert str(path) in str(exc) or "unknown" in str(exc), str(exc)
+        assert str(path) in str(exc) or "unknown" in str(exc) or "defined twice" in str(exc), str(exc)
+        return None
+
+
+@FUZZ
+@given(doc=mutated(SCENES))
+def test_mutated_scenes_load_or_give_a_redbench_error(tmp_path, doc):
+    loads_or_names_the_file(load_problem, tmp_path, doc)
 
 
 @FUZZ
 @given(doc=mutated(MATRICES))
 def test_mutated_matrices_load_or_give_a_redbench_error(tmp_path, doc):
-    path = tmp_path / "fuzzed.toml"
-    path.write_text(toml_document(doc))
-    try:
-        matrix = load_matrix(path)
-    except RedbenchError as exc:
-        assert str(path) in str(exc) or "unknown" in str(exc) or "defined twice" in str(exc), str(exc)
-        return
-    assert all(math.isfinite(v) for c in matrix.cells for v in c.resolved_params.values()
-               if isinstance(v, float))
+    matrix = loads_or_names_the_file(load_matrix, tmp_path, doc)
+    if matrix is not None:
+        assert all(math.isfinite(v) for c in matrix.cells for v in c.resolved_params.values()
+                   if isinstance(v, float))
 
 
 def test_the_writer_round_trips_the_shipped_files():

@@ -30,24 +30,6 @@ def scene_file(tmp_path, old: str, new: str, name: str = "s.toml") -> Path:
     return path
 
 
-@pytest.mark.parametrize("old, new, key, fragment", [
-    ("centre = [85, 60]", "centre = [nan, 60]", "obstacles[0].centre", "finite"),
-    ("centre = [85, 60]", "centre = [85, inf]", "obstacles[0].centre", "finite"),
-    ("k_p = 1.0", "k_p = inf", "criterion.k_p", "finite"),
-    ("lambda = 45.0", "lambda = nan", "criterion.lambda", "finite"),
-    ("duration = 1.0", "duration = nan", "path.duration", "finite"),
-    ("centre = [85, 60]", "centre = [85, 1e9]", "obstacles[0].centre", "within ±100000"),
-    ("parts = 10", "parts = 10000000", "path.parts", "integer in [1, 100000]"),
-    ('q0 = ["pi/6", "pi/6", "pi/2"]', 'q0 = ["pi/0", "pi/6", "pi/2"]', "q0", "divides by zero"),
-    ('q0 = ["pi/6", "pi/6", "pi/2"]', 'q0 = [1e300, "pi/6", "pi/2"]', "q0", "within ±100"),
-])
-def test_non_finite_or_out_of_range_scene_numbers_are_refused(tmp_path, old, new, key, fragment):
-    path = scene_file(tmp_path, old, new)
-    with pytest.raises(SceneFileError) as err:
-        load_problem(path)
-    assert err.value.key == key and fragment in str(err.value) and str(path) in str(err.value)
-
-
 def test_non_finite_arc_angle_is_refused(tmp_path):
     text = (SCENES_DIR / "window.toml").read_text()
     assert "angle = " in text

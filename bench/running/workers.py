@@ -16,6 +16,7 @@ SIGTERM or Ctrl-C the runner kills them itself.
 from __future__ import annotations
 
 import ctypes
+import faulthandler
 import multiprocessing as mp
 import os
 import signal
@@ -47,6 +48,7 @@ def die_with_parent() -> None:
 
 def _worker_main(conn, parent_pid: int) -> None:
     die_with_parent()
+    faulthandler.disable()  # a segfault is reported as the cell's status, not as a dump on the run's stderr
     if os.getppid() != parent_pid:  # the parent died before prctl took effect
         os._exit(0)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
