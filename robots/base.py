@@ -27,6 +27,7 @@ TASK_SPACES = ("xy", "xyz", "pose")
 # A target within this distance (m) of an analytic manifold's reach boundary counts as reachable
 # (on the boundary): FK of a stretched arm lands ~1e-17 m outside it by rounding.
 REACH_TOLERANCE_M = 1e-9
+PRISMATIC_JOINT_MODELS = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismatic")
 _TASK_ROWS = {"xy": slice(0, 2), "xyz": slice(0, 3), "pose": slice(0, 6)}
 
 
@@ -120,6 +121,14 @@ class Robot:
     @property
     def joint_names(self) -> tuple[str, ...]:
         return tuple(self.model.names[1:])
+
+    @property
+    def prismatic(self) -> np.ndarray:
+        """Per configuration coordinate, True for a prismatic joint (m), False for a revolute one (rad)."""
+        kinds = []
+        for joint in self.model.joints[1:]:
+            kinds += [joint.shortname().startswith(PRISMATIC_JOINT_MODELS)] * joint.nq
+        return np.array(kinds, dtype=bool)
 
     @property
     def q_lower(self) -> np.ndarray:

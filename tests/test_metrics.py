@@ -36,3 +36,53 @@ def test_tracking_clearance_and_timing_by_hand():
     assert m["min_clearance_m"] == -0.01 and m["min_dmin_m"] == 0.2 and m["collisions"] == 1
     assert m["median_step_s"] == pytest.approx(2e-3) and m["total_s"] == pytest.approx(4e-3)
     assert m["p90_step_s"] == pytest.approx(1e-3 + 0.9 * 2e-3)
+
+
+def test_the_largest_velocity_jump_is_found_wherever_it_is():
+    # q̇ = 0, 5, 5.5, 6 rad/s: the largest jump (5) comes first
+    s = series(q=np.cumsum([[0.0], [0.0], [0.5], [0.55], [0.6]], axis=0), t=[0.0, 0.1, 0.2, 0.3, 0.4])
+    assert compute_metrics(s)["velocity_fluctuation"] == pytest.approx(5.0)
+
+
+def sampled_quadratic(dt: float, a: float = 0.8, c: float = 0.3, v: float = 0.2, duration: float = 1.0):
+    """q = (c t², a t²) (a prismatic then a revolute joint) along a straight path x = (v t, 0, 0),
+    sampled every dt seconds: the same continuous trajectory at any dt."""
+    t = np.linspace(0.0, duration, round(duration / dt) + 1)
+    q = np.stack([c * t**2, a * t**2], axis=1)
+    target = np.stack([v * t, 0 * t, 0 * t], axis=1)
+    return series(q=q, t=t, target=target, end=target)
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.005])
+def test_smoothness_metrics_by_hand_at_two_periods(dt):
+    a, c, v, duration = 0.8, 0.3, 0.2, 1.0
+    m = compute_metrics(sampled_quadratic(dt), prismatic=np.array([True, False]))
+    # per-sample: q̇_{k+1} − q̇_k = 2 a dt exactly; the last step is a(T² − (T − dt)²)
+    assert m["velocity_fluctuation"] == pytest.approx(2 * a * dt, rel=1e-9)
+    assert m["max_joint_step"] == pytest.approx(a * (duration**2 - (duration - dt) ** 2), rel=1e-9)
+    # period-independent: Σ|Δq̇| = 2a(T − dt) -> 2aT; travel per metre = aT² / (vT) exactly
+    assert m["velocity_variation"] == pytest.approx(2 * a * (duration - dt), rel=1e-9)
+    assert m["velocity_variation"] == pytest.approx(2 * a * duration, rel=dt / duration + 1e-9)
+    assert m["joint_travel_per_m"] == pytest.approx(a * duration / v, rel=1e-9)
+    # RMS acceleration of a quadratic is 2a at any period (for a smooth trajectory)
+    assert m["rms_joint_acceleration"] == pytest.approx(2 * a, rel=1e-9)
+    # the prismatic joint (m) is reported on its own, never mixed into the revolute maximum
+    assert m["velocity_fluctuation_prismatic"] == pytest.approx(2 * c * dt, rel=1e-9)
+    assert m["joint_travel_per_m_prismatic"] == pytest.approx(c * duration / v, rel=1e-9)
+    assert m["max_joint_speed"] == pytest.approx(a * (2 * duration - dt), rel=1e-9)
+
+
+def test_per_sample_metrics_scale_and_period_independent_ones_do_not():
+    coarse = compute_metrics(sampled_quadratic(0.01))
+    fine = compute_metrics(sampled_quadratic(0.001))
+    assert fine["velocity_fluctuation"] == pytest.approx(coarse["velocity_fluctuation"] / 10, rel=1e-9)
+    assert fine["max_joint_step"] == pytest.approx(coarse["max_joint_step"] / 10, rel=2e-2)
+    assert fine["joint_travel_per_m"] == pytest.approx(coarse["joint_travel_per_m"], rel=1e-9)
+    assert fine["velocity_variation"] == pytest.approx(coarse["velocity_variation"], rel=1e-2)
+
+
+def test_a_robot_with_one_kind_of_joint_has_no_columns_for_the_other():
+    m = compute_metrics(sampled_quadratic(0.01))  # all revolute
+    assert "velocity_fluctuation" in m and not any(k.endswith("_prismatic") for k in m)
+    m = compute_metrics(sampled_quadratic(0.01), prismatic=np.array([True, True]))
+    assert "velocity_fluctuation" not in m and "velocity_fluctuation_prismatic" in m

@@ -124,6 +124,19 @@ def test_report_is_written_from_the_store_alone(small_store):
     assert "<table>" in page and (small_store / "a" / "figures" / "fig06_configurations_s1.png").is_file()
 
 
+def claim_rows(report_md: str) -> dict[str, tuple[str, str]]:
+    """Claim number -> (measured, verdict) from a report's claims table."""
+    rows = {}
+    for line in report_md.splitlines():
+        cells = [c.strip() for c in line.strip("|").split(" | ")]
+        if len(cells) == 5 and re.fullmatch(r"\d+[ab]?", cells[0]):
+            rows[cells[0]] = (cells[3], cells[4])
+    return rows
+
+
+TRACKING_COLUMNS = ("max_tracking_error_m", "rms_tracking_error_m")
+
+
 @pytest.mark.slow
 def test_committed_paper_results_are_reproduced(tmp_path):
     committed = pd.read_csv("results/paper/cells.csv")
@@ -135,7 +148,18 @@ def test_committed_paper_results_are_reproduced(tmp_path):
     assert list(committed[["scene", "method", "params", "repeat"]].itertuples(index=False)) == list(
         fresh[["scene", "method", "params", "repeat"]].itertuples(index=False))
     for column in keep:
-        if committed[column].dtype.kind in "fi":
+        if column in TRACKING_COLUMNS:  # relative: a stepwise error of 5.6e-17 m must not become 9e-13 m
+            np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-6, atol=1e-15, err_msg=column)
+        elif committed[column].dtype.kind in "fi":
             np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-9, atol=1e-12, err_msg=column)
         else:
             assert list(fresh[column].fillna("")) == list(committed[column].fillna("")), column
+    # the claims as reported: every verdict, and every measured figure but the runtime claim's
+    build_report(tmp_path / "paper")
+    old = claim_rows(open("results/paper/report.md").read())
+    new = claim_rows((tmp_path / "paper" / "report.md").read_text())
+    assert set(old) == set(new) and len(old) >= 7
+    for number in old:
+        assert new[number][1] == old[number][1], number
+        if number != "6":
+            assert new[number][0] == old[number][0], number

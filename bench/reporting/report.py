@@ -23,15 +23,21 @@ SCENE_COLUMNS = (
     ("rms_tracking_error_m", "RMS error [mm]", 1e3, True),
     ("min_clearance_m", "min clearance [mm]", 1e3, False),
     ("collisions", "collisions [samples]", 1, True),
-    ("velocity_fluctuation", "velocity fluctuation [rad/s]", 1, True),
-    ("rms_joint_acceleration", "RMS joint acc. [rad/s²]", 1, True),
+    ("velocity_fluctuation", "velocity fluctuation* [rad/s]", 1, True),
+    ("rms_joint_acceleration", "RMS joint acc.* [rad/s²]", 1, True),
+    ("velocity_variation", "velocity variation [rad/s]", 1, True),
+    ("joint_travel_per_m", "joint travel [rad/m]", 1, True),
+    ("velocity_fluctuation_prismatic", "prismatic velocity fluctuation* [m/s]", 1, True),
+    ("velocity_variation_prismatic", "prismatic velocity variation [m/s]", 1, True),
     ("median_step_s", "median step [µs]", 1e6, True),
 )
 # (column, header, shift in the column's SI unit)
+# Only metrics that do not depend on the sampling period are pooled across scenes (README, "Metrics"):
+# the per-sample ones (velocity fluctuation, RMS joint acceleration) stay in the per-scene tables.
 SUMMARY_METRICS = (
     ("max_tracking_error_m", "max error", 1e-6),
-    ("velocity_fluctuation", "velocity fluctuation", 1e-3),
-    ("rms_joint_acceleration", "RMS joint acc.", 1e-3),
+    ("velocity_variation", "velocity variation", 1e-3),
+    ("joint_travel_per_m", "joint travel", 1e-3),
     ("median_step_s", "median step time", 1e-6),
 )
 FAILURE_PENALTY = 10.0
@@ -46,29 +52,32 @@ def fmt(x: float) -> str:
 
 
 def scene_table(cells: pd.DataFrame, scene: str) -> Table:
-    """Methods × metrics (median over repeats of ok cells), the best value of each column bold."""
-    rows, values = [], []
+    """Methods × metrics (median over repeats of ok cells), the best value of each column bold; a
+    column no cell of the scene has (prismatic metrics on an all-revolute robot) is left out."""
     group = cells[cells.scene == scene]
+    columns = [c for c in SCENE_COLUMNS if c[0] in group and group[c[0]].notna().any()]
+    rows, values = [], []
     for label, g in sorted(group.groupby("label"), key=lambda kv: kv[0]):
         ok = g[g.status == "ok"]
         status = f"{len(ok)}/{len(g)} ok" if len(ok) < len(g) else f"{len(g)} ok"
         if ok.empty:
-            rows.append([label, status + ": " + g.status.iloc[0]] + ["–"] * len(SCENE_COLUMNS))
-            values.append([None] * len(SCENE_COLUMNS))
+            rows.append([label, status + ": " + g.status.iloc[0]] + ["–"] * len(columns))
+            values.append([None] * len(columns))
             continue
-        med = [float(ok[col].median()) * scale for col, _, scale, _ in SCENE_COLUMNS]
+        med = [float(ok[col].median()) * scale for col, _, scale, _ in columns]
         values.append(med)
         rows.append([label, status] + [fmt(v) for v in med])
-    for j, (_, _, _, lower) in enumerate(SCENE_COLUMNS):
-        column = [v[j] for v in values if v[j] is not None]
+    for j, (_, _, _, lower) in enumerate(columns):
+        column = [v[j] for v in values if v[j] is not None and not math.isnan(v[j])]
         if not column:
             continue
         best = min(column) if lower else max(column)
         for i, v in enumerate(values):
             if v[j] is not None and v[j] == best:
                 rows[i][2 + j] = f"**{rows[i][2 + j]}**"
-    return Table(f"Scene {scene}: median over repeats; best of each column in bold",
-                 ["method", "cells"] + [h for _, h, _, _ in SCENE_COLUMNS], rows)
+    return Table(f"Scene {scene}: median over repeats; best of each column in bold; * per-sample metric (depends on "
+                 "the sampling, compare within this scene only)",
+                 ["method", "cells"] + [h for _, h, _, _ in columns], rows)
 
 
 def summary_table(cells: pd.DataFrame) -> Table:
@@ -99,7 +108,11 @@ def summary_table(cells: pd.DataFrame) -> Table:
         f"{h} (SGM ratio)" for _, h, _ in SUMMARY_METRICS]
     return Table("Summary across scenes, per method and parameters over the scenes it ran: shifted geometric "
                  f"mean normalised to the best (1.0 = best; a failed cell counts at {FAILURE_PENALTY:g} × the worst "
-                 "successful value on its scene; shifts: 1 µm, 1e-3 rad/s, 1e-3 rad/s², 1 µs)", header, rows)
+                 "successful value on its scene; shifts: 1 µm, 1e-3 rad/s, 1e-3 rad/m, 1 µs). Only metrics that do "
+                 "not depend on the sampling period are pooled across scenes of different periods: velocity "
+                 "variation (total variation of each revolute joint's velocity) and joint travel per metre of path "
+                 "stand in for the per-sample velocity fluctuation and RMS acceleration, which are compared within "
+                 "a scene only", header, rows)
 
 
 def header_table(view: ResultsView, cells: pd.DataFrame) -> Table:

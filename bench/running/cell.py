@@ -121,7 +121,7 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
         step_s = np.median(np.array(timed), axis=0) if timed else trajectory.step_seconds
         series = harness_series(reference, trajectory, step_s)
         with np.errstate(over="ignore", invalid="ignore"):  # checked just below
-            metrics = compute_metrics(series)
+            metrics = compute_metrics(series, reference.robot.prismatic)
         bad = non_finite_metrics(metrics)
         if bad:
             return failed(f"non-finite metric(s): {', '.join(f'{m} = {metrics[m]}' for m in bad)}")

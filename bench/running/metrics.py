@@ -1,5 +1,14 @@
 """Metrics of a run, computed by the harness from the stored series (never by a method).
 
+Two kinds of smoothness metric: **per-sample** ones (``velocity_fluctuation``,
+``rms_joint_acceleration``, ``max_joint_step``) follow the paper's figures and depend on the
+sampling (a method stepping per sample has speeds ∝ 1/dt, a velocity-level one jumps ∝ dt):
+compare them only within one scene and sampling. **Period-independent** ones
+(``velocity_variation``, ``joint_travel_per_m``) converge as the sampling is refined, so they can
+be pooled across scenes. Revolute joints (rad) and prismatic joints (m) are never mixed in one
+figure: the plain columns cover the revolute joints, the ``*_prismatic`` ones the prismatic joints
+(absent where a robot has none).
+
 Inputs per sample k = 0…N: time t_k (s), joint vector q_k, path point x_k and FK end point
 p_k (m), d_min_k and clearance_k (m), H_k, the number of pairs in contact c_k, and the step
 time s_k (s; s_0 = 0, not a step). The joint velocity uses the method's own period
@@ -12,10 +21,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# per joint kind: (column stem, function of the series restricted to those joints)
+SMOOTHNESS_STEMS = ("velocity_fluctuation", "rms_joint_acceleration", "max_joint_speed", "max_joint_step",
+                    "velocity_variation", "joint_travel_per_m")
+PER_SAMPLE = ("velocity_fluctuation", "rms_joint_acceleration", "max_joint_step")
+PERIOD_INDEPENDENT = ("velocity_variation", "joint_travel_per_m")
 METRIC_COLUMNS = (
     "steps", "max_tracking_error_m", "rms_tracking_error_m", "min_clearance_m", "min_dmin_m", "collisions",
-    "velocity_fluctuation", "rms_joint_acceleration", "max_joint_speed", "final_H", "median_step_s",
-    "p90_step_s", "total_s",
+    *SMOOTHNESS_STEMS, *(f"{stem}_prismatic" for stem in SMOOTHNESS_STEMS),
+    "final_H", "median_step_s", "p90_step_s", "total_s",
 )
 TIMING_COLUMNS = ("median_step_s", "p90_step_s", "total_s")
 
@@ -60,24 +74,71 @@ def rms_joint_acceleration(s: Series) -> float:
     return float(np.sqrt(np.mean(acc**2)))
 
 
-def compute_metrics(s: Series) -> dict[str, float]:
-    """Every metric of ``METRIC_COLUMNS`` from the series (units in the names; speeds in
-    rad/s, accelerations in rad/s², for prismatic joints m/s and m/s²)."""
-    e = tracking_errors(s)
-    steps = s.step_s[1:]
+def max_joint_step(s: Series) -> float:
+    """``max_{k,j} |q_{k+1,j} − q_{k,j}|`` (rad, or m): the largest joint displacement per sample."""
+    return float(np.abs(np.diff(s.q, axis=0)).max()) if len(s.q) > 1 else 0.0
+
+
+def velocity_variation(s: Series) -> float:
+    """``max_j Σ_k |q̇_{k+1,j} − q̇_{k,j}|`` (rad/s): the total variation of each joint's velocity,
+    largest over joints; it converges to ``∫|q̈_j| dt`` as the sampling is refined (period-independent)."""
+    qd = joint_velocities(s)
+    return float(np.abs(np.diff(qd, axis=0)).sum(axis=0).max()) if len(qd) > 1 else 0.0
+
+
+def path_length(s: Series) -> float:
+    """``Σ_k ‖x_{k+1} − x_k‖`` (m): the length of the sampled path."""
+    return float(np.linalg.norm(np.diff(s.target, axis=0), axis=1).sum())
+
+
+def joint_travel_per_m(s: Series) -> float:
+    """``Σ_k Σ_j |q_{k+1,j} − q_{k,j}| / L`` (rad per m of path, or m per m): the joint motion spent per
+    metre of task path; period-independent for a converged trajectory; 0 for a path of length 0."""
+    length = path_length(s)
+    return float(np.abs(np.diff(s.q, axis=0)).sum() / length) if length > 0 else 0.0
+
+
+def _smoothness(s: Series) -> dict[str, float]:
     qd = joint_velocities(s)
     return {
+        "velocity_fluctuation": velocity_fluctuation(s),
+        "rms_joint_acceleration": rms_joint_acceleration(s),
+        "max_joint_speed": float(np.abs(qd).max()) if qd.size else 0.0,
+        "max_joint_step": max_joint_step(s),
+        "velocity_variation": velocity_variation(s),
+        "joint_travel_per_m": joint_travel_per_m(s),
+    }
+
+
+def _joints(s: Series, mask: np.ndarray) -> Series:
+    return Series(t=s.t, q=s.q[:, mask], target=s.target, end_point=s.end_point, d_min=s.d_min,
+                  clearance=s.clearance, h=s.h, contacts=s.contacts, step_s=s.step_s)
+
+
+def compute_metrics(s: Series, prismatic: np.ndarray | None = None) -> dict[str, float]:
+    """Every metric of ``METRIC_COLUMNS`` from the series (units in the names). ``prismatic`` marks
+    the prismatic joints (default none): the smoothness metrics are computed over the revolute joints
+    (rad/s, rad/s², rad, rad/m) and, under ``*_prismatic``, over the prismatic ones (m/s, m/s², m,
+    m/m); a robot without one kind has no columns for it."""
+    e = tracking_errors(s)
+    steps = s.step_s[1:]
+    prismatic = np.zeros(s.q.shape[1], bool) if prismatic is None else np.asarray(prismatic, bool)
+    metrics = {
         "steps": int(len(s.t) - 1),
         "max_tracking_error_m": float(e.max()),
         "rms_tracking_error_m": float(np.sqrt(np.mean(e**2))),
         "min_clearance_m": float(s.clearance.min()),
         "min_dmin_m": float(s.d_min.min()),
         "collisions": int(np.count_nonzero(s.contacts > 0)),
-        "velocity_fluctuation": velocity_fluctuation(s),
-        "rms_joint_acceleration": rms_joint_acceleration(s),
-        "max_joint_speed": float(np.abs(qd).max()) if len(qd) else 0.0,
+    }
+    if (~prismatic).any():
+        metrics.update(_smoothness(_joints(s, ~prismatic)))
+    if prismatic.any():
+        metrics.update({f"{k}_prismatic": v for k, v in _smoothness(_joints(s, prismatic)).items()})
+    metrics.update({
         "final_H": float(s.h[-1]),
         "median_step_s": float(np.median(steps)) if len(steps) else 0.0,
         "p90_step_s": float(np.percentile(steps, 90)) if len(steps) else 0.0,
         "total_s": float(steps.sum()),
-    }
+    })
+    return metrics
