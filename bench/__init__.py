@@ -34,6 +34,7 @@ _PUBLIC = {
     "task_difference": "redbench.method.toolkit",
     "criterion_gradient": "redbench.method.toolkit",
     "clip_to_limits": "redbench.method.toolkit",
+    "interpolate_target": "redbench.method.toolkit",
     "right_pseudo_inverse": "redbench.method.toolkit",
     "null_projector": "redbench.method.toolkit",
     # errors

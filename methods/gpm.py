@@ -109,18 +109,30 @@ class ImprovedGPM(AdaptiveGPM):
         PERIOD_PARAM,
     )
 
+    def reset(self, problem, q0: np.ndarray) -> None:
+        super().reset(problem, q0)
+        self.corrections = 0  # J⁺e iterations over the run
+        self.samples_corrected = 0
+
+    def diagnostics(self) -> dict[str, float]:
+        """The corrections it made: whether the "improved" part ran at all (claim 6)."""
+        return {"corrections": self.corrections, "samples_corrected": self.samples_corrected}
+
     def step(self, target, t: float, dt: float) -> np.ndarray:
         self.advance(target, dt)
         self.iterations = 0
         for _ in range(self.p["max_iterations"]):
             err = task_error(self.problem, self.q, target, self.data)
             if np.linalg.norm(err) <= self.p["tolerance"]:
+                self.samples_corrected += self.iterations > 0
                 return self.q.copy()
             J = self.robot.task_jacobian(self.q, self.problem.task_space, self.data)
             self.q = clip_to_limits(self.robot, self.q + right_pseudo_inverse(J) @ err)
             self.iterations += 1
+            self.corrections += 1
         err = np.linalg.norm(task_error(self.problem, self.q, target, self.data))
         if err <= self.p["tolerance"]:
+            self.samples_corrected += 1
             return self.q.copy()
         raise MethodFailure(f"improved GPM: end-point error {err:.3g} m above tolerance {self.p['tolerance']:.3g} m "
                             f"after {self.p['max_iterations']} iterations at t = {t:.4g} s")

@@ -9,12 +9,19 @@ pair with clearance ``d < d_i``, the damper ``(∂d/∂q) v ≥ −ξ (d − d_s
 ξ capped at ``(d_i − d_s)/dt`` so that the linearised step ``d + ḋ dt`` stays ≥ d_s;
 then ``q ← q + v dt``. ``ẋ`` comes from consecutive samples, ``e = x_k − x(q_k)``.
 
+A sample longer than the internal period ``substep`` (10 ms by default) is split into
+``n = ⌈dt/substep⌉`` equal sub-steps towards interpolated targets, each one QP: the damper is a
+linearisation, and its second-order error grows with the step (at S1's 100 ms samples one step
+per sample let the clearance fall to −0.05 mm; at 10 ms it stays above d_s).
+
 As a QP: ``P = JᵀJ + εI``, ``c = −Jᵀ(ẋ + K e)``, ``G = −∂d/∂q``, ``h = ξ (d − d_s)/(d_i − d_s)``.
 Every pair keeps its row (inactive rows get ``h = 1e20``) so the problem's structure stays
 the same from step to step, and the previous solution warm-starts the solver.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import qpsolvers
@@ -27,6 +34,7 @@ from redbench import (
     ParameterError,
     Requirements,
     VelocityMethod,
+    interpolate_target,
     task_difference,
     task_error,
 )
@@ -34,6 +42,9 @@ from redbench import (
 INACTIVE = 1e20
 TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "raise_error": False,
                   "max_iter": 100000, "verbose": False}}
+# daqp: exact active-set, the fastest on these small dense problems; OSQP (ADMM) is kept as an option,
+# but at the accuracy the damper needs it stops at its iteration cap on some solvable problems.
+DEFAULT_SOLVER = "daqp" if "daqp" in qpsolvers.available_solvers else "osqp"
 
 
 class QPIK(VelocityMethod):
@@ -41,12 +52,13 @@ class QPIK(VelocityMethod):
     summary = "QP differential IK (qpsolvers): limits and velocity dampers from coal distances"
     requires = Requirements(dependencies=("qpsolvers",))
     params = (
-        Param("solver", str, "osqp", "", "any qpsolvers solver installed here"),
+        Param("solver", str, DEFAULT_SOLVER, "", "any qpsolvers solver installed here (default daqp where installed)"),
         Param("feedback", float, 5.0, "1/s", "gain K on the task error (keep K·dt ≤ 1)", low=0.0),
         Param("regularization", float, 1e-6, "", "ε, the damping of ‖q̇‖²", low=0.0),
         Param("d_influence", float, 0.02, "m", "d_i: the damper acts below this clearance", low=0.0),
         Param("d_safety", float, 0.0002, "m", "d_s: clearance the damper keeps", low=0.0),
         Param("xi", float, 0.5, "m/s", "ξ: damper speed gain", low=0.0),
+        Param("substep", float, 0.01, "s", "internal period: a longer sample is split into sub-steps", low=1e-5),
         PERIOD_PARAM,
     )
 
@@ -67,10 +79,20 @@ class QPIK(VelocityMethod):
         self.settings = TIGHT.get(self.p["solver"], {})
 
     def step(self, target, t: float, dt: float) -> np.ndarray:
+        n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
+        start = self.previous_target
+        for j in range(1, n + 1):
+            end = target if j == n else interpolate_target(self.problem, start, target, j / n)
+            self.sub_step(self.previous_target, end, t - dt + j * dt / n, dt / n)
+            self.previous_target = end
+        return self.q.copy()
+
+    def sub_step(self, previous, target, t: float, dt: float) -> None:
+        """One QP from ``previous`` to ``target`` over ``dt`` (s): updates ``self.q``."""
         p, q = self.p, self.q
         J = self.robot.task_jacobian(q, self.problem.task_space, self.data)
-        xdot = task_difference(self.problem, self.previous_target, target) / dt
-        xdot = xdot + p["feedback"] * task_error(self.problem, q, self.previous_target, self.data)
+        xdot = task_difference(self.problem, previous, target) / dt
+        xdot = xdot + p["feedback"] * task_error(self.problem, q, previous, self.data)
         P = J.T @ J + p["regularization"] * self.eye
         c = -J.T @ xdot
         d = self.evaluator.raw_distances(q)
@@ -92,5 +114,3 @@ class QPIK(VelocityMethod):
             raise MethodFailure(f"QP ({p['solver']}) found no solution at t = {t:.4g} s")
         self.warm = v
         self.q = np.minimum(np.maximum(q + v * dt, self.robot.q_lower), self.robot.q_upper)
-        self.previous_target = target
-        return self.q.copy()

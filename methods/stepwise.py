@@ -50,6 +50,7 @@ class StepwiseSelfMotion(Method):
         self.analytic = analytic if self.p["manifold"] != "numeric" else None
         self.numeric = None if self.analytic else NumericManifold(problem)
         self.branch = self.analytic.branch_of(q0) if self.analytic else None
+        self.closed_form_tangent = getattr(self.analytic, "tangent", None) if len(self.s) == 1 else None
         rule = self.p["rule"]
         self.rule = ("eq2" if len(self.s) == 1 else "eq3") if rule == "auto" else rule
         self.q = np.array(q0, dtype=float)
@@ -80,7 +81,12 @@ class StepwiseSelfMotion(Method):
         return np.array(fallback, dtype=float), q
 
     def self_motion_derivative(self, q: np.ndarray, grad_h: np.ndarray) -> np.ndarray:
-        """``dH_v/dθs = Tᵀ ∇H_v``, T = dG/dθs from ``J_o dq_o/dθs = −J_s``."""
+        """``dH_v/dθs = Tᵀ ∇H_v``, T = dG/dθs: the manifold's closed-form tangent where it has one
+        (the 3R and window manifolds, as the paper credits for its speed), else from
+        ``J_o dq_o/dθs = −J_s`` with the Jacobian."""
+        if self.closed_form_tangent is not None:
+            tangent = self.closed_form_tangent(q)
+            return np.zeros(1) if tangent is None else np.array([tangent @ grad_h])
         J = self.robot.task_jacobian(q, self.problem.task_space, self.data)
         J_o, J_s = J[:, self.o], J[:, self.s]
         try:

@@ -73,6 +73,10 @@ class Manifold(Protocol):
     def branch_of(self, q: np.ndarray) -> int:
         """The branch (arm-configuration sign) that configuration ``q`` lies on."""
 
+    def tangent(self, q: np.ndarray) -> np.ndarray | None:
+        """``dq/dθs`` along the manifold at q for a 1-D manifold, in closed form (None at a
+        singular configuration); a manifold without one may omit it."""
+
 
 @dataclass
 class Robot:

@@ -24,6 +24,7 @@ from redbench.robots.planar_geometry import wrap_angle
 
 URDF = Path(__file__).parent / "urdf" / "planar3r.urdf"
 LINK_LENGTHS_M = (0.1, 0.1, 0.1)
+TANGENT_EPS = 1e-9  # |sin θ3| below this: the elbow is stretched or folded, no tangent
 
 
 def clockwise_angle(x: float, y: float) -> float:
@@ -102,6 +103,22 @@ class Planar3RManifold:
 
         pieces = [shifted(p) for p in pieces]
         return min(pieces, key=lambda p: 0.0 if p.contains(near) else min(abs(near - p.low), abs(near - p.high)))
+
+    def tangent(self, q: np.ndarray) -> np.ndarray | None:
+        """``T = dq/dθ1`` on the manifold at q (W fixed), in closed form, or None where the elbow is
+        stretched or folded (sin θ3 = 0). With ``φi = θ1 + … + θi``, ``J_o dq_o = −J_s`` solved by
+        Cramer's rule on the link directions:
+        ``dθ2/dθ1 = −1 − l1 sin(φ1 − φ3) / (l2 sin(φ2 − φ3))``,
+        ``dθ3/dθ1 = −l1 (l2 sin(φ2 − φ1) + l3 sin(φ3 − φ1)) / (l2 l3 sin(φ2 − φ3))``."""
+        p1 = float(q[0])
+        p2 = p1 + float(q[1])
+        p3 = p2 + float(q[2])
+        den = math.sin(p2 - p3)
+        if abs(den) < TANGENT_EPS:
+            return None
+        d2 = -1.0 - self.l1 * math.sin(p1 - p3) / (self.l2 * den)
+        d3 = -self.l1 * (self.l2 * math.sin(p2 - p1) + self.l3 * math.sin(p3 - p1)) / (self.l2 * self.l3 * den)
+        return np.array([1.0, d2, d3])
 
     def branch_of(self, q: np.ndarray) -> int:
         """e = +1 (left elbow) where θ3 ≥ 0, else −1."""

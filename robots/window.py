@@ -27,6 +27,7 @@ SHOULDER_AT_D2_0 = np.array([-0.8485, 1.2])
 PLATFORM_LENGTH_M = 0.6
 PLATFORM_HEIGHT_M = 0.4
 ELBOW_OFFSET = math.pi / 4
+TANGENT_EPS = 1e-9  # |sin(θ3 − φ)| below this: the arm is stretched or folded, no tangent
 
 
 class WindowManifold:
@@ -64,6 +65,18 @@ class WindowManifold:
         centre = float(target[0]) - SHOULDER_AT_D2_0[0]
         low, high = max(centre - half, self.d2_limits.low), min(centre + half, self.d2_limits.high)
         return Interval(low, high) if low <= high else None
+
+    def tangent(self, q: np.ndarray) -> np.ndarray | None:
+        """``T = dq/dd2`` on the manifold at q (W fixed), in closed form, or None where the arm is
+        stretched or folded. With EW's angle ``φ = θ3 − π/4 − θ4`` and ``s = l sin(θ3 − φ)``:
+        ``dθ3/dd2 = cos φ / s``, ``dθ4/dd2 = (cos θ3 + cos φ) / s`` (Cramer's rule on
+        ``J_o dq_o = −J_s``, ``J_s = (1, 0)``)."""
+        theta3 = float(q[1])
+        phi = theta3 - ELBOW_OFFSET - float(q[2])
+        den = self.length * math.sin(theta3 - phi)
+        if abs(den) < TANGENT_EPS * self.length:
+            return None
+        return np.array([1.0, math.cos(phi) / den, (math.cos(theta3) + math.cos(phi)) / den])
 
     def branch_of(self, q: np.ndarray) -> int:
         """e = +1 (elbow above the line PW) where θ4 + π/4 ≥ 0, else −1."""

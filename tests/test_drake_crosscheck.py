@@ -1,5 +1,6 @@
 """Each URDF loaded into Drake's MultibodyPlant gives the task point Pinocchio gives."""
 
+import os
 import re
 from pathlib import Path
 
@@ -8,7 +9,8 @@ import pytest
 
 from redbench.robots import load_robot
 
-pydrake = pytest.importorskip("pydrake")
+# Drake is a test dependency: in CI (CI=true) a missing Drake fails this module instead of skipping it
+pydrake = __import__("pydrake") if os.environ.get("CI") else pytest.importorskip("pydrake")
 from pydrake.multibody.parsing import Parser  # noqa: E402
 from pydrake.multibody.plant import MultibodyPlant  # noqa: E402
 

@@ -41,28 +41,28 @@ def test_claim_verdicts_follow_the_stored_figures(tmp_path):
         ("paper-s1", "stepwise", {}, make_series(smooth, h=[5, 1, 2, 1, 1, 1, 1, 1, 1, 1, 1]), "ok"),
     ])
     claims = claims_of(tmp_path / "fails")
-    assert claims[4].verdict == FAILS  # λ = 40 fluctuates more here
-    assert claims[3].verdict == FAILS and "rises at 1 of 10 steps" in claims[3].measured
-    assert claims[1].verdict == MISSING  # window and the others are missing
+    assert claims["4"].verdict == FAILS  # λ = 40 fluctuates more here
+    assert claims["3"].verdict == FAILS and "rises at 1 of 10 steps" in claims["3"].measured
+    assert claims["1"].verdict == MISSING  # window and the others are missing
     write_store(tmp_path / "holds", [
         ("paper-s2", "stepwise", {}, make_series(jumpy), "ok"),
         ("paper-s2-lambda40", "stepwise", {}, make_series(smooth), "ok"),
         ("paper-s1", "stepwise", {}, make_series(smooth, h=[5, 4, 3, 2, 1, 0, 0, 0, 0, 0, 0]), "ok"),
     ])
     claims = claims_of(tmp_path / "holds")
-    assert claims[4].verdict == HOLDS and claims[3].verdict == HOLDS
+    assert claims["4"].verdict == HOLDS and claims["3"].verdict == HOLDS
 
 
 def test_claim_gpm_period_and_runtime_from_synthetic_cells(tmp_path):
     cells = [("paper-gpm", "gpm-adaptive", {"period": p, "psi": -1.0}, make_series(RAMP, error=e), "ok")
              for p, e in ((0.01, 1e-4), (0.005, 5e-5), (0.001, 1e-5))]
     write_store(tmp_path / "s", cells)
-    claim = claims_of(tmp_path / "s")[5]
+    claim = claims_of(tmp_path / "s")["5"]
     assert claim.verdict == FAILS and "1 ms: final error 0.01 mm" in claim.measured
     cells = [("paper-gpm", "gpm-adaptive", {"period": p, "psi": -1.0}, make_series(RAMP, error=e), "ok")
              for p, e in ((0.01, 1e-5), (0.005, 5e-5), (0.001, 1e-4))]
     write_store(tmp_path / "t", cells)
-    assert claims_of(tmp_path / "t")[5].verdict == HOLDS
+    assert claims_of(tmp_path / "t")["5"].verdict == HOLDS
 
 
 def test_shifted_geometric_mean_by_hand():
@@ -117,7 +117,7 @@ def test_report_is_written_from_the_store_alone(small_store):
     for title in ("**Run**", "**Claims of Yao, Zhao & Huang (2010), tested on this run**",
                   "**Summary across scenes", "**Scene paper-s1: median over repeats", "## Failures"):
         assert title in text
-    assert "| 7 | The scale factor k" in text and "not measured" in text
+    assert "| 7a | The scale factor k" in text and "not measured" in text
     page = html.read_text()
     assert re.findall(r"src='([^']{0,22})", page) and all(s.startswith("data:image/png;base64,")
                                                         for s in re.findall(r"src='([^']{0,22})", page))

@@ -66,7 +66,7 @@ def test_rerun_skips_finished_cells_and_export_writes_every_column(tmp_path):
     expected = ["scene", "method", "params", "repeat", "status", "message", "steps", "max_tracking_error_m",
                 "rms_tracking_error_m", "min_clearance_m", "min_dmin_m", "collisions", "velocity_fluctuation",
                 "rms_joint_acceleration", "max_joint_speed", "final_H", "median_step_s", "p90_step_s", "total_s",
-                "resolved_params", "method_origin"]
+                "resolved_params", "method_origin", "diagnostics"]
     assert list(csv.columns) == expected
     assert len(csv) == len(frame) == 2 and len(pd.read_parquet(tmp_path / "cells.parquet")) == 2
     store = Store(tmp_path / "out")

@@ -136,6 +136,12 @@ class Method(ABC):
                 return f"needs the optional dependency {dep!r}"
         return None
 
+    def diagnostics(self) -> dict[str, float]:
+        """Counters the method reports about its own run (say, correction iterations), read once
+        after the first run of a cell and stored beside the harness's metrics, marked as reported by
+        the method. Never a measurement: error, distances and time are the harness's."""
+        return {}
+
     @property
     def period(self) -> float | None:
         """The method's own sampling period (s), or None to use the scene's samples: the value of

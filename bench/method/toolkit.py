@@ -16,8 +16,8 @@ import pinocchio as pin
 from redbench.errors import MethodFailure
 from redbench.method.interface import Method
 
-__all__ = ["VelocityMethod", "clip_to_limits", "criterion_gradient", "null_projector", "right_pseudo_inverse",
-           "task_difference", "task_error"]
+__all__ = ["VelocityMethod", "clip_to_limits", "criterion_gradient", "interpolate_target", "null_projector",
+           "right_pseudo_inverse", "task_difference", "task_error"]
 
 
 def right_pseudo_inverse(J: np.ndarray) -> np.ndarray:
@@ -49,6 +49,16 @@ def task_difference(problem, a, b) -> np.ndarray:
     if problem.task_space == "pose":
         return np.concatenate([b.translation - a.translation, pin.log3(b.rotation @ a.rotation.T)])
     return np.asarray(b) - np.asarray(a)
+
+
+def interpolate_target(problem, a, b, alpha: float):
+    """The target a fraction ``alpha`` of the way from ``a`` to ``b``, consistent with
+    ``task_difference``: positions linearly, a ``pose`` target's rotation by
+    ``exp3(alpha · log3(R_b R_aᵀ)) R_a`` (for sub-stepping a sample at a finer internal period)."""
+    if problem.task_space == "pose":
+        rotation = pin.exp3(alpha * pin.log3(b.rotation @ a.rotation.T)) @ a.rotation
+        return pin.SE3(rotation, a.translation + alpha * (b.translation - a.translation))
+    return np.asarray(a) + alpha * (np.asarray(b) - np.asarray(a))
 
 
 def clip_to_limits(robot, q: np.ndarray) -> np.ndarray:

@@ -7,6 +7,7 @@ paper's statement and figure, the figure measured here, and a verdict: ``holds``
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,7 +22,7 @@ STEPWISE_SCENES = ("paper-s1", "paper-s2", "paper-s2-lambda40", "window")
 
 @dataclass(frozen=True)
 class ClaimResult:
-    number: int
+    number: str  # "1" … "7b": a claim read two ways gets two rows
     statement: str
     paper: str
     measured: str
@@ -36,9 +37,9 @@ def claim_exact_tracking(view: ResultsView) -> ClaimResult:
     statement = "The stepwise method tracks the end point exactly at every sample."
     cells = [view.ok_cell(s, "stepwise") for s in STEPWISE_SCENES]
     if any(c is None for c in cells):
-        return ClaimResult(1, statement, "exact (Figs 6, 9, 14)", "stepwise cells missing", MISSING)
+        return ClaimResult("1", statement, "exact (Figs 6, 9, 14)", "stepwise cells missing", MISSING)
     worst = max(c.max_tracking_error_m for c in cells)
-    return ClaimResult(1, statement, "exact (Figs 6, 9, 14)",
+    return ClaimResult("1", statement, "exact (Figs 6, 9, 14)",
                        f"largest end-point error over S1, S2 (λ 45, 40) and window: {worst * 1e3:.3g} mm",
                        _verdict(worst <= MACHINE_PRECISION_M))
 
@@ -49,10 +50,10 @@ def claim_clearance(view: ResultsView) -> ClaimResult:
     for scene in ("paper-s1", "paper-s2", "window"):
         c = view.ok_cell(scene, "stepwise")
         if c is None:
-            return ClaimResult(2, statement, "collision free (Figs 8, 14)", f"{scene} missing", MISSING)
+            return ClaimResult("2", statement, "collision free (Figs 8, 14)", f"{scene} missing", MISSING)
         ok &= c.min_clearance_m > 0 and c.collisions == 0
         parts.append(f"{scene}: min clearance {c.min_clearance_m * 1e3:.2f} mm, d_min {c.min_dmin_m * 1e3:.2f} mm")
-    return ClaimResult(2, statement, "collision free (Figs 8, 14)", "; ".join(parts), _verdict(ok))
+    return ClaimResult("2", statement, "collision free (Figs 8, 14)", "; ".join(parts), _verdict(ok))
 
 
 def claim_h_declines(view: ResultsView) -> ClaimResult:
@@ -60,9 +61,9 @@ def claim_h_declines(view: ResultsView) -> ClaimResult:
     c = view.ok_cell("paper-s1", "stepwise")
     series = view.series(c.key) if c is not None else None
     if series is None:
-        return ClaimResult(3, statement, "declining (Fig. 8)", "paper-s1 stepwise missing", MISSING)
+        return ClaimResult("3", statement, "declining (Fig. 8)", "paper-s1 stepwise missing", MISSING)
     rises = int(np.count_nonzero(np.diff(series.h) > 1e-12))
-    return ClaimResult(3, statement, "declining (Fig. 8)",
+    return ClaimResult("3", statement, "declining (Fig. 8)",
                        f"H_v from {series.h[0]:.3g} to {series.h[-1]:.3g}; rises at {rises} of "
                        f"{len(series.h) - 1} steps (min {series.h.min():.3g})", _verdict(rises == 0))
 
@@ -71,8 +72,8 @@ def claim_lambda(view: ResultsView) -> ClaimResult:
     statement = "Lowering λ from 45 to 40 in S2 reduces joint-velocity fluctuation."
     a, b = view.ok_cell("paper-s2", "stepwise"), view.ok_cell("paper-s2-lambda40", "stepwise")
     if a is None or b is None:
-        return ClaimResult(4, statement, "smaller (Figs 10, 11)", "S2 stepwise cells missing", MISSING)
-    return ClaimResult(4, statement, "smaller (Figs 10, 11)",
+        return ClaimResult("4", statement, "smaller (Figs 10, 11)", "S2 stepwise cells missing", MISSING)
+    return ClaimResult("4", statement, "smaller (Figs 10, 11)",
                        f"largest joint-velocity jump {a.velocity_fluctuation:.3g} rad/s at λ = 45, "
                        f"{b.velocity_fluctuation:.3g} rad/s at λ = 40",
                        _verdict(b.velocity_fluctuation < a.velocity_fluctuation))
@@ -83,7 +84,7 @@ def claim_gpm_period(view: ResultsView) -> ClaimResult:
                  "error (forward Euler predicts the opposite).")
     cells = {p: view.ok_cell("paper-gpm", "gpm-adaptive", period=p, psi=-1.0) for p in (0.01, 0.005, 0.001)}
     if any(c is None for c in cells.values()):
-        return ClaimResult(5, statement, "error grows (Fig. 15)", "paper-gpm cells missing", MISSING)
+        return ClaimResult("5", statement, "error grows (Fig. 15)", "paper-gpm cells missing", MISSING)
     finals = {}
     growing = True
     for p, c in cells.items():
@@ -93,41 +94,83 @@ def claim_gpm_period(view: ResultsView) -> ClaimResult:
         growing &= err[-1] > err[len(err) // 2] > 0
     measured = ", ".join(f"{p * 1e3:g} ms: final error {finals[p] * 1e3:.3g} mm" for p in sorted(finals, reverse=True))
     smaller_worse = finals[0.001] > finals[0.005] > finals[0.01]
-    return ClaimResult(5, statement, "error grows; larger at smaller periods (Fig. 15)",
+    return ClaimResult("5", statement, "error grows; larger at smaller periods (Fig. 15)",
                        measured + ("; the error grows along the path" if growing else "; the error does not grow"),
                        _verdict(growing and smaller_worse))
 
 
+def _corrections(cell) -> str:
+    count = cell.diagnostics.get("corrections") if cell is not None else None
+    return "corrections not reported" if count is None else f"{count:.0f} corrections in {cell.steps:.0f} samples"
+
+
 def claim_runtime(view: ResultsView) -> ClaimResult:
-    statement = "Runtime for 200 parts: stepwise 0.235 s, GPM 0.328 s, improved GPM (0.1 mm) 0.623 s."
+    statement = ("Runtime for 200 parts: stepwise 0.235 s, GPM 0.328 s, improved GPM (0.1 mm) 0.623 s; judged with "
+                 "the improved GPM at a tolerance where it corrects at every sample, as its 1.9× GPM runtime implies "
+                 "(paper-timing.toml says why)")
     paper = "stepwise/GPM 0.72, stepwise/improved 0.38 (MATLAB, 2 GHz)"
-    cells = {m: view.ok_cell("paper-timing", m) for m in ("stepwise", "gpm-adaptive", "gpm-improved", "gpm")}
-    if any(cells[m] is None for m in ("stepwise", "gpm-adaptive", "gpm-improved")):
-        return ClaimResult(6, statement, paper, "paper-timing cells missing", MISSING)
-    t = {m: c.total_s for m, c in cells.items() if c is not None}
+    cells = {m: view.ok_cell("paper-timing", m) for m in ("stepwise", "gpm-adaptive", "gpm-improved")}
+    if any(c is None for c in cells.values()):
+        return ClaimResult("6", statement, paper, "paper-timing cells missing", MISSING)
+    at_paper = view.ok_cell("paper-timing", "gpm-improved", tolerance=1e-4)
+    t = {m: c.total_s for m, c in cells.items()}
     r_gpm, r_imp = t["stepwise"] / t["gpm-adaptive"], t["stepwise"] / t["gpm-improved"]
+    tolerance = json.loads(cells["gpm-improved"].resolved_params or "{}").get("tolerance")
+    improved = cells["gpm-improved"]
+    corrected = improved.diagnostics.get("corrections", 0) > 0
     measured = (f"stepwise {t['stepwise'] * 1e3:.2f} ms, GPM (Eq. 1) {t['gpm-adaptive'] * 1e3:.2f} ms, improved GPM "
-                f"{t['gpm-improved'] * 1e3:.2f} ms (sum of per-step medians, one run): stepwise/GPM {r_gpm:.2f}, "
-                f"stepwise/improved {r_imp:.2f}")
-    return ClaimResult(6, statement, paper, measured, _verdict(r_gpm < 1 and r_imp < 1))
+                f"{t['gpm-improved'] * 1e3:.2f} ms at {tolerance * 1e3:.2g} mm ({_corrections(improved)}) (sum of "
+                f"per-step medians, one run): stepwise/GPM {r_gpm:.2f}, stepwise/improved {r_imp:.2f}, "
+                f"improved/GPM {t['gpm-improved'] / t['gpm-adaptive']:.2f}")
+    if at_paper is not None:
+        measured += (f"; at the paper's 0.1 mm: {_corrections(at_paper)}, {at_paper.total_s * 1e3:.2f} ms "
+                     f"(improved/GPM {at_paper.total_s / t['gpm-adaptive']:.2f})")
+    if not corrected:
+        return ClaimResult("6", statement, paper, measured + "; the improved GPM made no correction", MISSING)
+    return ClaimResult("6", statement, paper, measured, _verdict(r_gpm < 1 and r_imp < 1))
 
 
-def claim_scale_factor(view: ResultsView) -> ClaimResult:
-    statement = "The scale factor k affects only the redundant joint's velocity."
-    cells = [view.ok_cell("paper-s2", "stepwise", k=k) for k in (0.001, 0.006)]
-    if any(c is None for c in cells):
-        return ClaimResult(7, statement, "only θ1 (§6)", "paper-s2 stepwise k sweep missing", MISSING)
+def _k_cells(view: ResultsView, scene: str, method: str, ks) -> list | None:
+    cells = [view.ok_cell(scene, method, k=k) for k in ks]
+    return None if any(c is None for c in cells) else cells
+
+
+def claim_scale_factor_literal(view: ResultsView) -> ClaimResult:
+    statement = ("The scale factor k affects only the redundant joint's velocity (read literally: θ2, θ3 unchanged "
+                 "by k; fails by construction on a 1-D manifold, where they are functions of θ1 and the target)")
+    cells = _k_cells(view, "paper-s2", "stepwise", (0.001, 0.006))
+    if cells is None:
+        return ClaimResult("7a", statement, "only θ1 (§6)", "paper-s2 stepwise k sweep missing", MISSING)
     qd = [joint_velocities(view.series(c.key)) for c in cells]
     change = np.abs(qd[0] - qd[1]).max(axis=0)
     names = ", ".join(f"θ{j + 1} {change[j]:.3g}" for j in range(len(change)))
     others = change[1:].max()
-    return ClaimResult(7, statement, "only θ1 (§6)",
+    return ClaimResult("7a", statement, "only θ1 (§6)",
                        f"largest change of joint velocity between k = 0.001 and 0.006 (rad/s): {names}",
                        _verdict(others <= 1e-9 * max(1.0, change[0])))
 
 
+def claim_scale_factor_tracking(view: ResultsView) -> ClaimResult:
+    statement = ("k enters only the θs update, never the tracking, while GPM's k moves every joint and changes its "
+                 "tracking error (the reading the paper's argument, easier tuning than GPM, needs)")
+    paper = "tuning k is easier than in GPM (§6)"
+    stepwise = [c for scene in ("paper-s1", "paper-s2") for c in (_k_cells(view, scene, "stepwise",
+                                                                          (0.001, 0.006)) or [None])]
+    gpm = {scene: _k_cells(view, scene, "gpm", (-1e-4, -1e-3)) for scene in ("window", "paper-s1")}
+    if any(c is None for c in stepwise) or any(v is None for v in gpm.values()):
+        return ClaimResult("7b", statement, paper, "stepwise or GPM k sweeps missing", MISSING)
+    worst = max(c.max_tracking_error_m for c in stepwise)
+    changes = {scene: (a.max_tracking_error_m, b.max_tracking_error_m) for scene, (a, b) in gpm.items()}
+    moved = any(abs(b - a) > 1e-3 * max(abs(a), 1e-12) for a, b in changes.values())
+    gpm_text = "; ".join(f"{scene}: {a * 1e3:.3g} → {b * 1e3:.3g} mm" for scene, (a, b) in changes.items())
+    return ClaimResult("7b", statement, paper,
+                       f"stepwise max end-point error over k = 0.001, 0.006 on S1 and S2: {worst * 1e3:.3g} mm; "
+                       f"GPM max end-point error for k = −1e-4 → −1e-3: {gpm_text}",
+                       _verdict(worst <= MACHINE_PRECISION_M and moved))
+
+
 CLAIMS = (claim_exact_tracking, claim_clearance, claim_h_declines, claim_lambda, claim_gpm_period, claim_runtime,
-          claim_scale_factor)
+          claim_scale_factor_literal, claim_scale_factor_tracking)
 
 
 def evaluate_claims(view: ResultsView) -> list[ClaimResult]:

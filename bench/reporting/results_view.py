@@ -36,6 +36,7 @@ class ResultsView:
         for r in rows:
             rec = {k: r[k] for k in ("key", "scene", "method", "params", "repeat", "status", "message",
                                      "resolved_params", "method_origin")}
+            rec["diagnostics"] = json.loads(r["diagnostics"]) if r["diagnostics"] else {}
             rec["param_dict"] = json.loads(r["params"])
             rec["label"] = r["method"] + ("" if r["params"] == "{}" else " " + r["params"])
             rec.update({m: r["metrics"].get(m) for m in METRIC_COLUMNS})

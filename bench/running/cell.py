@@ -36,6 +36,7 @@ class CellResult:
     metrics: dict | None
     series: Series | None
     wall_s: float
+    diagnostics: dict | None = None  # reported by the method about itself (Method.diagnostics)
 
 
 def _simulate_with_deadline(problem, method, deadline: float | None):
@@ -70,6 +71,16 @@ def harness_series(problem, trajectory, step_s: np.ndarray) -> Series:
     return Series(t=trajectory.samples.times.copy(), q=trajectory.q.copy(), target=trajectory.samples.points.copy(),
                   end_point=np.array(end), d_min=np.array(dmin), clearance=np.array(clear), h=np.array(h),
                   contacts=np.array(contacts), step_s=step_s)
+
+
+def _diagnostics(method) -> dict:
+    """The method's own counters, kept only where they are finite numbers."""
+    try:
+        reported = dict(method.diagnostics() or {})
+    except Exception as exc:  # a broken diagnostics() is the method's, not the cell's, problem
+        return {"error": f"{type(exc).__name__}: {exc}"}
+    return {str(k): float(v) for k, v in reported.items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)}
 
 
 def non_finite_metrics(metrics: dict) -> list[str]:
@@ -113,7 +124,7 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
             if changed:
                 return failed(f"the method changed the problem it was handed: {', '.join(changed)}")
             if trajectory is None:
-                trajectory = again
+                trajectory, diagnostics = again, _diagnostics(method)
                 continue
             if not np.array_equal(again.q, trajectory.q):
                 return failed("non-deterministic: a timing repeat gave other configurations")
@@ -125,7 +136,7 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
         bad = non_finite_metrics(metrics)
         if bad:
             return failed(f"non-finite metric(s): {', '.join(f'{m} = {metrics[m]}' for m in bad)}")
-        return CellResult(cell.key, "ok", "", metrics, series, wall())
+        return CellResult(cell.key, "ok", "", metrics, series, wall(), diagnostics)
     except CellTimeout as exc:
         return CellResult(cell.key, "timeout", f"{exc} (limit {timeout:g} s)", None, None, wall())
     except (MethodFailure, RedbenchError, ValueError, np.linalg.LinAlgError) as exc:

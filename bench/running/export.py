@@ -11,7 +11,8 @@ from redbench.running.metrics import METRIC_COLUMNS
 from redbench.running.store import Store
 
 ID_COLUMNS = ("scene", "method", "params", "repeat", "status", "message")
-PROVENANCE_COLUMNS = ("resolved_params", "method_origin")  # every parameter value used; where the method came from
+# every parameter value used; where the method came from; what the method reported about itself
+PROVENANCE_COLUMNS = ("resolved_params", "method_origin", "diagnostics")
 
 
 def cells_frame(directory: str | Path, all_runs: bool = False) -> pd.DataFrame:

@@ -29,7 +29,7 @@ CREATE TABLE IF NOT EXISTS runs (
 CREATE TABLE IF NOT EXISTS cells (
     key TEXT PRIMARY KEY, run_id INTEGER, scene TEXT, method TEXT, params TEXT, repeat INTEGER,
     status TEXT, message TEXT, metrics TEXT, wall_s REAL, finished REAL, code_version TEXT,
-    resolved_params TEXT, method_origin TEXT);
+    resolved_params TEXT, method_origin TEXT, diagnostics TEXT);
 CREATE TABLE IF NOT EXISTS series (
     key TEXT, step INTEGER, t REAL, q TEXT, target TEXT, end_point TEXT, d_min REAL, clearance REAL,
     h REAL, contacts INTEGER, step_s REAL, PRIMARY KEY (key, step));
@@ -37,7 +37,7 @@ CREATE TABLE IF NOT EXISTS run_cells (run_id INTEGER, key TEXT, PRIMARY KEY (run
 """
 STATUSES = ("ok", "failed", "timeout", "skipped", "crashed")
 # columns added after the first stores were written: (name, SQL type), added on open if missing
-ADDED_CELL_COLUMNS = (("resolved_params", "TEXT"), ("method_origin", "TEXT"))
+ADDED_CELL_COLUMNS = (("resolved_params", "TEXT"), ("method_origin", "TEXT"), ("diagnostics", "TEXT"))
 
 
 class Store:
@@ -96,11 +96,12 @@ class Store:
             self.conn.execute("DELETE FROM series WHERE key = ?", (cell.key,))
             self.conn.execute(
                 "INSERT OR REPLACE INTO cells (key, run_id, scene, method, params, repeat, status, message, metrics, "
-                "wall_s, finished, code_version, resolved_params, method_origin) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "wall_s, finished, code_version, resolved_params, method_origin, diagnostics) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (cell.key, run_id, cell.scene, cell.method, canonical_params(cell.params), cell.repeat, result.status,
                  result.message, json.dumps(result.metrics) if result.metrics else None, result.wall_s, time.time(),
-                 code_version, canonical_params(cell.resolved_params), cell.method_origin))
+                 code_version, canonical_params(cell.resolved_params), cell.method_origin,
+                 json.dumps(result.diagnostics, sort_keys=True) if result.diagnostics else None))
             if result.series is not None:
                 s = result.series
                 self.conn.executemany(
@@ -120,17 +121,19 @@ class Store:
     def cells(self, run_id: int | None = None) -> list[dict]:
         """Cell rows (of the matrix of run ``run_id``, or all), sorted by scene, method, params, repeat."""
         query = ("SELECT key, scene, method, params, repeat, status, message, metrics, wall_s, "
-                 f"{self._column('resolved_params')}, {self._column('method_origin')} FROM cells")
+                 f"{self._column('resolved_params')}, {self._column('method_origin')}, {self._column('diagnostics')} "
+                 "FROM cells")
         args: tuple = ()
         if run_id is not None:
             query += " WHERE key IN (SELECT key FROM run_cells WHERE run_id = ?)"
             args = (run_id,)
         rows = []
         for (key, scene, method, params, repeat, status, message, metrics, wall_s, resolved,
-             origin) in self.conn.execute(query, args):
+             origin, diagnostics) in self.conn.execute(query, args):
             rows.append({"key": key, "scene": scene, "method": method, "params": params, "repeat": repeat,
                          "status": status, "message": message or "", "metrics": json.loads(metrics) if metrics else {},
-                         "wall_s": wall_s, "resolved_params": resolved or "", "method_origin": origin or ""})
+                         "wall_s": wall_s, "resolved_params": resolved or "", "method_origin": origin or "",
+                         "diagnostics": diagnostics or ""})
         return sorted(rows, key=lambda r: (r["scene"], r["method"], r["params"], r["repeat"]))
 
     def series(self, key: str) -> Series | None:

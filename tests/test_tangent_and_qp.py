@@ -1,0 +1,82 @@
+"""The closed-form manifold tangents against finite differences and Pinocchio's Jacobian; the QP
+IK's defaults keep clear on every built-in scene, its damper holds at every sub-step, and ξ acts."""
+
+import numpy as np
+import pytest
+
+import redbench
+from redbench.methods import qp_ik
+from redbench.problem.scene import scene_names
+from redbench.robots import load_robot
+
+WRAP = lambda x: np.angle(np.exp(1j * x))  # noqa: E731
+
+
+@pytest.mark.parametrize("name", ["planar3r", "window-manipulator"])
+def test_closed_form_tangent_against_finite_differences_and_the_jacobian(name):
+    robot = load_robot(name)
+    manifold = robot.manifold("xy")
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(500):
+        q = rng.uniform(robot.q_lower, robot.q_upper)
+        tangent = manifold.tangent(q)
+        W, branch = robot.task_point(q), manifold.branch_of(q)
+        here = manifold.configuration(W, q[:1], branch)
+        if tangent is None or not here.feasible or np.abs(WRAP(here.q - q)).max() > 1e-9:
+            continue
+        J = robot.task_jacobian(q, "xy")
+        if abs(np.linalg.det(J[:, 1:])) < 1e-2 * np.abs(J).max() ** 2:  # keep away from singular arms
+            continue
+        h = 1e-6
+        up, down = (manifold.configuration(W, q[:1] + s * h, branch) for s in (1, -1))
+        if not (up.feasible and down.feasible):
+            continue
+        fd = WRAP(up.q - down.q) / (2 * h)
+        np.testing.assert_allclose(tangent, fd, rtol=1e-5, atol=1e-6)
+        by_jacobian = -np.linalg.solve(J[:, 1:], J[:, :1]).ravel()  # Pinocchio: J_o dq_o = −J_s
+        np.testing.assert_allclose(tangent[1:], by_jacobian, rtol=1e-9, atol=1e-9)
+        assert tangent[0] == 1.0
+        checked += 1
+    assert checked > 200
+
+
+def test_tangent_is_none_at_a_stretched_elbow():
+    manifold = load_robot("planar3r").manifold("xy")
+    assert manifold.tangent(np.array([0.3, 0.2, 0.0])) is None
+
+
+@pytest.mark.parametrize("scene", scene_names())
+def test_qp_defaults_keep_clear_on_every_built_in_scene(scene):
+    problem = redbench.load_problem(scene)
+    method = qp_ik.QPIK(**problem.method_defaults("qp"))
+    trajectory = redbench.simulate(problem, method)
+    evaluator = problem.distances()
+    clearance = min(evaluator.raw_distances(q).min() for q in trajectory.q)  # coal, by the test
+    assert clearance > 0, f"{scene}: min clearance {clearance:.3g} m"
+
+
+def test_qp_damper_holds_at_every_sub_step_and_xi_acts(monkeypatch):
+    problem = redbench.load_problem("paper-s1")
+    solves = []
+    original = qp_ik.qpsolvers.solve_problem
+
+    def recording(qp, **kwargs):
+        solution = original(qp, **kwargs)
+        solves.append((qp.G, qp.h, solution.x))
+        return solution
+
+    monkeypatch.setattr(qp_ik.qpsolvers, "solve_problem", recording)
+    redbench.simulate(problem, qp_ik.QPIK(**problem.method_defaults("qp")))
+    assert len(solves) == 10 * 10  # 10 samples of 100 ms, each in 10 sub-steps of 10 ms
+    active = 0
+    for G, h, v in solves:
+        rows = h < qp_ik.INACTIVE
+        active += int(rows.sum())
+        assert np.all(G[rows] @ v <= h[rows] + 1e-9)  # (∂d/∂q) v ≥ −ξ (d − d_s)/(d_i − d_s)
+    assert active > 0  # the damper was exercised
+    monkeypatch.setattr(qp_ik.qpsolvers, "solve_problem", original)
+    evaluator = problem.distances()
+    gentle, eager = (min(evaluator.raw_distances(q).min() for q in redbench.simulate(
+        problem, qp_ik.QPIK(**{**problem.method_defaults("qp"), "xi": xi})).q) for xi in (0.02, 0.5))
+    assert gentle > eager > 0  # a slower damper keeps the link farther away
