@@ -24,6 +24,15 @@ from redbench.methods.manifold_numeric import NumericManifold
 
 INTERVAL_MARGIN = 1e-12
 MAX_HALVINGS = 30
+GRADIENT_EPS = 1e-12  # relative: a self-motion derivative below this is rounding noise
+
+
+def _rounding_to_zero(derivative: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """``dH_v/dθs`` with components at rounding level (``|d| ≤ GRADIENT_EPS · Σ|T_i||∂H/∂q_i|``) set to
+    0: at a stationary point of H_v along the manifold, Eq. 2's normalisation would otherwise turn
+    the sign of rounding noise into a full step of k·H_v (the paper: "no change where the gradient
+    is 0")."""
+    return np.where(np.abs(derivative) <= GRADIENT_EPS * scale, 0.0, derivative)
 
 
 class StepwiseSelfMotion(Method):
@@ -86,7 +95,9 @@ class StepwiseSelfMotion(Method):
         ``J_o dq_o/dθs = −J_s`` with the Jacobian."""
         if self.closed_form_tangent is not None:
             tangent = self.closed_form_tangent(q)
-            return np.zeros(1) if tangent is None else np.array([tangent @ grad_h])
+            if tangent is None:
+                return np.zeros(1)
+            return _rounding_to_zero(np.array([tangent @ grad_h]), np.abs(tangent) @ np.abs(grad_h))
         J = self.robot.task_jacobian(q, self.problem.task_space, self.data)
         J_o, J_s = J[:, self.o], J[:, self.s]
         try:
@@ -95,7 +106,8 @@ class StepwiseSelfMotion(Method):
             return np.zeros(len(self.s))  # singular sub-problem: no tangent, no update
         if not np.all(np.isfinite(dq_o)) or np.linalg.cond(J_o) > 1e10:
             return np.zeros(len(self.s))
-        return grad_h[self.s] + dq_o.T @ grad_h[self.o]
+        scale = np.abs(grad_h[self.s]) + np.abs(dq_o).T @ np.abs(grad_h[self.o])
+        return _rounding_to_zero(grad_h[self.s] + dq_o.T @ grad_h[self.o], scale)
 
     # --- one sample -----------------------------------------------------------------------
     def step(self, target, t: float, dt: float) -> np.ndarray:

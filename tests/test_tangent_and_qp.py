@@ -80,3 +80,21 @@ def test_qp_damper_holds_at_every_sub_step_and_xi_acts(monkeypatch):
     gentle, eager = (min(evaluator.raw_distances(q).min() for q in redbench.simulate(
         problem, qp_ik.QPIK(**{**problem.method_defaults("qp"), "xi": xi})).q) for xi in (0.02, 0.5))
     assert gentle > eager > 0  # a slower damper keeps the link farther away
+
+
+@pytest.mark.parametrize("scene", ["paper-s1", "paper-s2", "paper-s2-lambda40", "window", "paper-timing"])
+def test_stepwise_closed_form_and_jacobian_tangents_give_the_same_trajectory(scene):
+    """The same trajectory either way, also where H_v is stationary along the manifold (the window
+    at step 5, dH/dd2 = ±8e-16 by rounding): a rounding-level derivative makes no step."""
+    from redbench.methods.stepwise import StepwiseSelfMotion
+
+    class ByJacobian(StepwiseSelfMotion):
+        def reset(self, problem, q0):
+            super().reset(problem, q0)
+            self.closed_form_tangent = None
+
+    problem = redbench.load_problem(scene)
+    params = problem.method_defaults("stepwise")
+    closed = redbench.simulate(problem, StepwiseSelfMotion(**params))
+    jacobian = redbench.simulate(problem, ByJacobian(**params))
+    np.testing.assert_allclose(closed.q, jacobian.q, rtol=0, atol=1e-12)
