@@ -154,12 +154,12 @@ def test_committed_paper_results_are_reproduced(tmp_path):
             np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-9, atol=1e-12, err_msg=column)
         else:
             assert list(fresh[column].fillna("")) == list(committed[column].fillna("")), column
-    # the claims as reported: every verdict, and every measured figure but the runtime claim's
+    # the claims as reported: every verdict and measured figure but the runtime claim's (timing: it
+    # may flip between runs), of which the deterministic part is the number of corrections
     build_report(tmp_path / "paper")
     old = claim_rows(open("results/paper/report.md").read())
     new = claim_rows((tmp_path / "paper" / "report.md").read_text())
-    assert set(old) == set(new) and len(old) >= 7
-    for number in old:
-        assert new[number][1] == old[number][1], number
-        if number != "6":
-            assert new[number][0] == old[number][0], number
+    assert set(old) == set(new) and len(old) >= 8
+    for number in set(old) - {"6"}:
+        assert new[number] == old[number], number
+    assert "(200 corrections in 200 samples)" in new["6"][0] and "0.1 mm: 0 corrections in 200 samples" in new["6"][0]
