@@ -1,0 +1,33 @@
+"""Write tests/reference/trajectories.npz: every built-in method's configurations on every built-in
+scene it can run, at its defaults. Run once before a change meant to leave trajectories alone
+(an optimisation); tests/test_reference_trajectories.py then holds the code to them to 1e-12.
+
+    .venv/bin/python tests/reference/make_trajectories.py
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+import redbench
+from redbench.method.registry import discover_methods, make_method
+from redbench.problem.scene import scene_names
+
+BUILT_IN = ("stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp")
+OUT = Path(__file__).with_name("trajectories.npz")
+
+
+def reference_trajectories() -> dict[str, np.ndarray]:
+    methods, _ = discover_methods()
+    found = {}
+    for scene in scene_names():
+        problem = redbench.load_problem(scene)
+        for name in BUILT_IN:
+            if methods[name].cannot_run(problem) is None:
+                found[f"{scene}/{name}"] = redbench.simulate(problem, make_method(name, problem)).q
+    return found
+
+
+if __name__ == "__main__":
+    np.savez_compressed(OUT, **reference_trajectories())
+    print(f"wrote {OUT}")
