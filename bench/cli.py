@@ -106,6 +106,17 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_perf(args: argparse.Namespace) -> int:
+    from redbench.perf.timing import BUILT_IN, DEFAULT_SCENES, describe, run_perf
+
+    scenes = tuple(args.scenes) or DEFAULT_SCENES
+    for figures in run_perf(scenes, tuple(args.methods or BUILT_IN), args.rounds, args.json):
+        print(describe(figures))
+    if args.json:
+        print(f"wrote {args.json}")
+    return 0
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from redbench.reporting.compare import compare, describe
 
@@ -176,6 +187,12 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="write DIR/report.md and DIR/report.html from the store")
     rep.add_argument("dir", help="results directory")
     rep.set_defaults(func=_cmd_report)
+    perf = sub.add_parser("perf", help="time each method's step against its lean floor, in one process")
+    perf.add_argument("scenes", nargs="*", help="scene names (default: paper-timing panda-spheres)")
+    perf.add_argument("--methods", nargs="+", metavar="NAME", help="methods to time (default: the built-in ones)")
+    perf.add_argument("--rounds", type=positive_int, default=20, help="interleaved timed passes (default 20)")
+    perf.add_argument("--json", metavar="FILE", help="also write every figure as JSON")
+    perf.set_defaults(func=_cmd_perf)
     cmp = sub.add_parser("compare", help="compare two results stores cell by cell")
     cmp.add_argument("a", help="results directory A (before)")
     cmp.add_argument("b", help="results directory B (after)")

@@ -11,7 +11,8 @@ ROOT = Path(__file__).resolve().parent.parent
 FOLDERS = {"bench": "redbench", "methods": "redbench.methods", "robots": "redbench.robots"}
 
 # room -> rank; a module may import its own room or a room of lower rank
-RANK = {"errors": 0, "robots": 1, "problem": 2, "method": 3, "methods": 4, "running": 4, "reporting": 5, "cli": 6}
+RANK = {"errors": 0, "robots": 1, "problem": 2, "method": 3, "methods": 4, "running": 4, "reporting": 5, "perf": 5,
+        "cli": 6}
 # what reporting may use of the running room: the store and what is computed from it
 REPORTING_READS = {"redbench.running.store", "redbench.running.metrics", "redbench.running.export"}
 
@@ -78,7 +79,7 @@ def test_every_module_is_in_a_known_room():
 
 
 def test_every_room_says_what_it_holds_and_may_import():
-    for name in ("problem", "method", "running", "reporting"):
+    for name in ("problem", "method", "running", "reporting", "perf"):
         doc = ast.get_docstring(ast.parse((ROOT / "bench" / name / "__init__.py").read_text()))
         assert doc and "May import" in doc, name
 
