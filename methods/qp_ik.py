@@ -96,10 +96,13 @@ class QPIK(VelocityMethod):
         P = J.T @ J + p["regularization"] * self.eye
         c = -J.T @ xdot
         d = self.evaluator.raw_distances(q)
-        G = -self.evaluator.all_gradients(q)
         span = p["d_influence"] - p["d_safety"]
         xi = min(p["xi"], span / dt)  # so the linearised step never crosses d_s
-        h = np.where(d < p["d_influence"], xi * (d - p["d_safety"]) / span, INACTIVE)
+        near = d < p["d_influence"]
+        h = np.where(near, xi * (d - p["d_safety"]) / span, INACTIVE)
+        G = np.zeros((len(d), self.robot.nq))  # rows of pairs beyond d_i stay inactive: no gradient needed
+        for k in np.flatnonzero(near):
+            G[k] = -self.evaluator.pair_gradient(q, int(k))
         lb = np.maximum(-self.v_max, (self.robot.q_lower - q) / dt)
         ub = np.minimum(self.v_max, (self.robot.q_upper - q) / dt)
         if self.p["solver"] == "osqp":  # OSQP takes sparse matrices

@@ -82,11 +82,28 @@ class DistanceEvaluator:
             pin.computeDistances(self.dm.model, self.data, self.dm.geometry, self.geom_data, q)
             self._q = np.array(q, copy=True)
             self._jacobians_at = None
+            self._joint_jacobians = {}
+            self._raw = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float,
+                                    len(self.dm.pair_obstacle))
 
     def raw_distances(self, q: np.ndarray) -> np.ndarray:
         """Signed distance (m) of every pair, in pair order."""
         self._update(q)
-        return np.array([r.min_distance for r in self.geom_data.distanceResults])
+        return self._raw.copy()
+
+    def measure(self, q: np.ndarray, frame: int, out_distances: np.ndarray, out_point: np.ndarray) -> None:
+        """One distance pass at q for the harness: every pair's signed distance into
+        ``out_distances`` and the world position of ``frame`` into ``out_point`` (m)."""
+        pin.computeDistances(self.dm.model, self.data, self.dm.geometry, self.geom_data, q)
+        self._q = None  # the cached state is no longer that of a known q
+        out_distances[:] = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float,
+                                       len(out_distances))
+        out_point[:] = pin.updateFramePlacement(self.dm.model, self.data, frame).translation
+
+    def frame_translation(self, q: np.ndarray, frame: int) -> np.ndarray:
+        """World position (m) of ``frame`` at q, from the forward kinematics of the distance pass."""
+        self._update(q)
+        return pin.updateFramePlacement(self.dm.model, self.data, frame).translation.copy()
 
     def criterion_distances(self, q: np.ndarray) -> np.ndarray:
         """Per pair, the distance that enters ``d_min`` (inf for pairs outside it)."""
@@ -136,7 +153,10 @@ class DistanceEvaluator:
     def _point_jacobian(self, joint: int, point: np.ndarray) -> np.ndarray:
         if joint == 0:
             return np.zeros((3, self.dm.model.nv))
-        J = pin.getJointJacobian(self.dm.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED)
+        J = self._joint_jacobians.get(joint)
+        if J is None:  # one per joint and configuration, shared by the pairs of its links
+            J = self._joint_jacobians[joint] = pin.getJointJacobian(self.dm.model, self.data, joint,
+                                                                    pin.LOCAL_WORLD_ALIGNED)
         r = point - self.data.oMi[joint].translation
         return J[:3] - skew(r) @ J[3:]
 

@@ -4,7 +4,8 @@ Tables: ``runs`` (one per ``redbench run``: matrix, start time, environment as J
 ``cells`` (one row per finished cell: key, scene, method, the parameters the matrix set, every
 parameter value used, the method's origin, repeat, status, message, metrics as JSON, the run it
 belongs to) and ``series`` (per cell and sample: time, q, target,
-end point, d_min, clearance, H_v, contacts, step time). A finished cell is written in one
+end point (float64 vectors as little-endian bytes; stores written before hold JSON, read alike),
+d_min, clearance, H_v, contacts, step time). A finished cell is written in one
 transaction, so a killed run loses at most the cells in flight.
 """
 
@@ -104,11 +105,12 @@ class Store:
                  json.dumps(result.diagnostics, sort_keys=True) if result.diagnostics else None))
             if result.series is not None:
                 s = result.series
+                vectors = [np.ascontiguousarray(v, dtype="<f8") for v in (s.q, s.target, s.end_point)]
                 self.conn.executemany(
                     "INSERT INTO series VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    [(cell.key, k, float(s.t[k]), json.dumps(s.q[k].tolist()), json.dumps(s.target[k].tolist()),
-                      json.dumps(s.end_point[k].tolist()), float(s.d_min[k]), float(s.clearance[k]), float(s.h[k]),
-                      int(s.contacts[k]), float(s.step_s[k])) for k in range(len(s.t))])
+                    zip([cell.key] * len(s.t), range(len(s.t)), s.t.tolist(), *(map(bytes, v) for v in vectors),
+                        s.d_min.tolist(), s.clearance.tolist(), s.h.tolist(), np.asarray(s.contacts).tolist(),
+                        s.step_s.tolist()))
 
     def latest_run(self) -> dict | None:
         row = self.conn.execute("SELECT id, matrix, started, code_version, environment FROM runs "
@@ -142,13 +144,18 @@ class Store:
         if not rows:
             return None
         cols = list(zip(*rows))
-        arr = lambda i: np.array([json.loads(v) for v in cols[i]])  # noqa: E731
+        arr = lambda i: np.array([_vector(v) for v in cols[i]])  # noqa: E731
         return Series(t=np.array(cols[0]), q=arr(1), target=arr(2), end_point=arr(3), d_min=np.array(cols[4]),
                       clearance=np.array(cols[5]), h=np.array(cols[6]), contacts=np.array(cols[7]),
                       step_s=np.array(cols[8]))
 
     def integrity(self) -> str:
         return self.conn.execute("PRAGMA integrity_check").fetchone()[0]
+
+
+def _vector(value) -> np.ndarray:
+    """A stored vector: little-endian float64 bytes, or JSON text in stores written before."""
+    return np.frombuffer(value, dtype="<f8") if isinstance(value, bytes) else np.array(json.loads(value))
 
 
 def _open_readonly(path: Path) -> sqlite3.Connection:
