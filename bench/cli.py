@@ -110,8 +110,12 @@ def _cmd_perf(args: argparse.Namespace) -> int:
     from redbench.perf.timing import BUILT_IN, DEFAULT_SCENES, describe, run_perf
 
     scenes = tuple(args.scenes) or DEFAULT_SCENES
-    for figures in run_perf(scenes, tuple(args.methods or BUILT_IN), args.rounds, args.json):
+    results, per_pair = run_perf(scenes, tuple(args.methods or BUILT_IN), args.rounds, args.json, args.pair_scaling)
+    for figures in results:
         print(describe(figures))
+    if per_pair:
+        print("cost per robot-obstacle pair and step (panda-spheres with 8 vs 32 spheres): "
+              + ", ".join(f"{name} {us:.2f} us" for name, us in per_pair.items()))
     if args.json:
         print(f"wrote {args.json}")
     return 0
@@ -192,6 +196,8 @@ def build_parser() -> argparse.ArgumentParser:
     perf.add_argument("--methods", nargs="+", metavar="NAME", help="methods to time (default: the built-in ones)")
     perf.add_argument("--rounds", type=positive_int, default=20, help="interleaved timed passes (default 20)")
     perf.add_argument("--json", metavar="FILE", help="also write every figure as JSON")
+    perf.add_argument("--pair-scaling", action="store_true",
+                      help="also measure the cost per robot-obstacle pair (Panda with 8 and 32 spheres)")
     perf.set_defaults(func=_cmd_perf)
     cmp = sub.add_parser("compare", help="compare two results stores cell by cell")
     cmp.add_argument("a", help="results directory A (before)")

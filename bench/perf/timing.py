@@ -167,9 +167,44 @@ def describe(figures: SceneFigures) -> str:
     return "\n".join(lines)
 
 
+PAIR_SCALING_SCENE = "panda-spheres"
+PAIR_SCALING_SPHERES = (8, 32)
+
+
+def with_spheres(scene_text: str, total: int) -> str:
+    """The scene with extra spheres (radius 5 cm) 2-3 m away, up to ``total`` obstacles: pairs that
+    every distance pass computes but that never come near the robot, so the trajectory is the same."""
+    extra = []
+    for i in range(total - scene_text.count("[[obstacles]]")):
+        x, y = 2.0 + 0.2 * (i % 5), -0.8 + 0.2 * (i // 5)
+        extra.append(f'[[obstacles]]\nname = "far-{i}"\nshape = "sphere"\ncentre = [{x:.2f}, {y:.2f}, 0.5]\n'
+                     f"radius = 0.05\n")
+    head, tail = scene_text.split("[path]", 1)
+    return head + "\n".join(extra) + "\n[path]" + tail
+
+
+def pair_scaling(methods: tuple[str, ...] = BUILT_IN, rounds: int = 10) -> dict[str, float]:
+    """µs per robot–obstacle pair and step, per method: the slope of the median step time between
+    the Panda scene with 8 and with 32 spheres (the added spheres far away, the trajectory alike)."""
+    from redbench.problem.scene import SCENES_DIR
+
+    text = (SCENES_DIR / f"{PAIR_SCALING_SCENE}.toml").read_text()
+    with tempfile.TemporaryDirectory() as folder:
+        measured = []
+        for total in PAIR_SCALING_SPHERES:
+            path = Path(folder) / f"{PAIR_SCALING_SCENE}-{total}.toml"
+            path.write_text(with_spheres(text, total))
+            measured.append(measure_scene(str(path), methods, rounds))
+    small, large = measured
+    return {name: (large.methods[name].median_us - small.methods[name].median_us) / (large.pairs - small.pairs)
+            for name in small.methods if name in large.methods}
+
+
 def run_perf(scenes: tuple[str, ...] = DEFAULT_SCENES, methods: tuple[str, ...] = BUILT_IN, rounds: int = 20,
-             json_path: str | Path | None = None) -> list[SceneFigures]:
+             json_path: str | Path | None = None, scaling: bool = False) -> tuple[list[SceneFigures], dict]:
     results = [measure_scene(scene, methods, rounds) for scene in scenes]
+    per_pair = pair_scaling(methods, max(3, rounds // 2)) if scaling else {}
     if json_path:
-        Path(json_path).write_text(json.dumps([asdict(r) for r in results], indent=2))
-    return results
+        Path(json_path).write_text(json.dumps({"scenes": [asdict(r) for r in results], "us_per_pair": per_pair},
+                                              indent=2))
+    return results, per_pair

@@ -115,6 +115,14 @@ def summary_table(cells: pd.DataFrame) -> Table:
                  "a scene only", header, rows)
 
 
+def _timing_conditions(timing: dict | None) -> str:
+    if not timing:
+        return "not recorded"
+    text = (f"{timing['workers']} worker(s), load average {timing['load_average_1min']} on {timing['cpus']} "
+            f"processors before the run")
+    return text + ("; CONTENDED: step times may be inflated" if timing["contended"] else "; uncontended")
+
+
 def header_table(view: ResultsView, cells: pd.DataFrame) -> Table:
     env = view.run["environment"]
     libs = ", ".join(f"{k} {v}" for k, v in sorted(env["libraries"].items()) if v)
@@ -131,6 +139,7 @@ def header_table(view: ResultsView, cells: pd.DataFrame) -> Table:
         ["BLAS", blas],
         ["git commit", f"{env['git_commit']}{' (dirty tree)' if env['git_dirty'] else ''}"],
         ["code version", env["code_version"]],
+        ["timing conditions", _timing_conditions(env.get("timing"))],
     ]
     return Table("Run", ["what", "value"], rows)
 

@@ -136,6 +136,7 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
         series = harness_series(reference, trajectory, step_s)
         with np.errstate(over="ignore", invalid="ignore"):  # checked just below
             metrics = compute_metrics(series, reference.robot.prismatic)
+        metrics["timed_runs"] = len(timed)
         bad = non_finite_metrics(metrics)
         if bad:
             return failed(f"non-finite metric(s): {', '.join(f'{m} = {metrics[m]}' for m in bad)}")

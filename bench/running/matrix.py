@@ -43,7 +43,7 @@ MAX_CELLS = 100_000  # a matrix expanding to more is refused before it is expand
 MAX_REPEATS = 1_000
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
 _TOP = {"name", "description", "repeats", "timing_repeats", "groups", "filters", "plugins"}
-_GROUP = {"scenes", "methods", "params"}
+_GROUP = {"scenes", "methods", "params", "repeats", "timing_repeats"}
 
 
 @dataclass(frozen=True)
@@ -83,14 +83,20 @@ def canonical_params(params: dict[str, Any]) -> str:
     return json.dumps(params, sort_keys=True, separators=(",", ":"))
 
 
+def cell_id_key(cell: Cell) -> tuple:
+    """What makes two cells of a matrix the same cell: scene file, method, parameters, repeat."""
+    return cell.scene_path, cell.method, canonical_params(cell.params), cell.repeat
+
+
 def cell_key(scene_content: bytes, method: str, params: dict[str, Any], repeat: int, version: str,
-             method_version: str = "") -> str:
+             method_version: str = "", timing_repeats: int = 0) -> str:
     """sha256 of (scene file content, method, its fully resolved parameters, repeat, the suite's code
     version, the method's own version: empty for a built-in, distribution and file hash for a
-    plugin), 20 hex digits: changing any of them gives new keys, so stale cells are never reused."""
+    plugin; the timed runs asked for), 20 hex digits: changing any of them gives new keys, so stale
+    cells are never reused, and an untimed cell is never taken for a timed one."""
     digest = hashlib.sha256()
     for part in (hashlib.sha256(scene_content).hexdigest(), method, canonical_params(params), str(repeat), version,
-                 method_version):
+                 method_version, str(timing_repeats)):
         digest.update(part.encode())
         digest.update(b"\0")
     return digest.hexdigest()[:20]
@@ -165,12 +171,14 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
     groups = top.table_list("groups")
     if not groups:
         raise top.fail("groups", "expected at least one [[groups]] table")
-    cells: dict[str, Cell] = {}
+    cells: dict[tuple, Cell] = {}
     scene_cache: dict[Path, tuple[bytes, dict]] = {}
     expanded = 0
     for g, table in enumerate(groups):
         group = top.item("groups", g, table)
         group.check_keys(_GROUP)
+        group_timing = group.integer("timing_repeats", timing, low=0, high=MAX_REPEATS)
+        group_repeats = group.integer("repeats", repeats, low=1, high=MAX_REPEATS)
         scene_list = group.strings("scenes")
         scene_list = scene_names() if scene_list == ["*"] else scene_list
         method_list = group.strings("methods")
@@ -183,7 +191,7 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
             if m not in method_list:
                 raise params.fail(m, f"method {m!r} is not in this group's methods")
         grids = {m: _expand_grid(params, m) if m in params.table else [{}] for m in method_list}
-        expanded += len(scene_list) * sum(len(v) for v in grids.values()) * repeats
+        expanded += len(scene_list) * sum(len(v) for v in grids.values()) * group_repeats
         if expanded > MAX_CELLS:
             raise group.fail(None, f"the matrix expands to {expanded} cells (with repeats) by this group; at most "
                                    f"{MAX_CELLS}")
@@ -201,14 +209,16 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                 for combo in grids[m]:
                     resolved = _resolve_params(params, m, source.cls, defaults.get(m, {}), combo) if source else combo
                     method_version = source.version if source else "unavailable"
-                    for r in range(repeats):
-                        key = cell_key(content, m, resolved, r, version, method_version)
-                        cell = Cell(scene_path.stem, str(scene_path), m, combo, r, timing, key, plugins, resolved,
+                    for r in range(group_repeats):
+                        key = cell_key(content, m, resolved, r, version, method_version, group_timing)
+                        cell = Cell(scene_path.stem, str(scene_path), m, combo, r, group_timing, key, plugins, resolved,
                                     source.origin if source else f"unavailable: {unavailable[m]}")
                         if any(fnmatch.fnmatch(cell.id, pat) for pat in exclude):
                             continue
                         if only and not fnmatch.fnmatch(cell.id, only) and only not in cell.id:
                             continue
-                        cells.setdefault(key, cell)
+                        same = cell_id_key(cell)
+                        if same not in cells or cells[same].timing_repeats < cell.timing_repeats:
+                            cells[same] = cell  # a cell asked for by two groups: the one with more timing
     ordered = tuple(sorted(cells.values(), key=lambda c: (c.scene, c.method, canonical_params(c.params), c.repeat)))
     return Matrix(name, path, description, ordered, plugins)

@@ -29,9 +29,11 @@ PERIOD_INDEPENDENT = ("velocity_variation", "joint_travel_per_m")
 METRIC_COLUMNS = (
     "steps", "max_tracking_error_m", "rms_tracking_error_m", "min_clearance_m", "min_dmin_m", "collisions",
     *SMOOTHNESS_STEMS, *(f"{stem}_prismatic" for stem in SMOOTHNESS_STEMS),
-    "final_H", "median_step_s", "p90_step_s", "total_s",
+    "final_H", "timed_runs", "median_step_s", "p90_step_s", "total_s",
 )
 TIMING_COLUMNS = ("median_step_s", "p90_step_s", "total_s")
+# timed_runs: how many runs the step times are the median of (0: the one untimed run's own times, a
+# cell of a matrix that did not ask for timing); set by the harness, not computed from the series
 
 
 @dataclass(frozen=True)

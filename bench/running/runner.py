@@ -208,9 +208,26 @@ def run_matrix(matrix: Matrix, out: str | Path, *, workers: int = 1, executor: s
         return _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progress, on_result)
 
 
+def timing_conditions(workers: int) -> dict:
+    """How busy the machine is for the step times: the 1-minute load average before the run, the
+    processors, the workers this run adds; contended when they exceed the free processors."""
+    cpus = max_workers()
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = 0.0
+    free = max(1, round(cpus - load))
+    return {"load_average_1min": round(load, 2), "cpus": cpus, "workers": workers, "contended": workers > free}
+
+
 def _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progress, on_result) -> RunSummary:
     store = Store(out)
     env = environment()
+    env["timing"] = timing_conditions(workers if executor != "dask" or not scheduler else 1)
+    if env["timing"]["contended"]:
+        print(f"redbench: warning: {workers} worker(s) on a machine with {env['timing']['cpus']} processors and a load "
+              f"average of {env['timing']['load_average_1min']}: step times may be inflated (recorded with the run)",
+              file=sys.stderr)
     env["methods"] = {c.method: c.method_origin for c in matrix.cells}  # built-in, distribution or file
     try:
         stored = store.finished_statuses()
