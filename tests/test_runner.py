@@ -68,7 +68,8 @@ def test_rerun_skips_finished_cells_and_export_writes_every_column(tmp_path):
     smoothness = ["velocity_fluctuation", "rms_joint_acceleration", "max_joint_speed", "max_joint_step",
                   "velocity_variation", "joint_travel_per_m"]
     expected += smoothness + [f"{m}_prismatic" for m in smoothness]
-    expected += ["final_H", "timed_runs", "median_step_s", "p90_step_s", "total_s", "resolved_params", "method_origin", "diagnostics"]
+    expected += ["final_H", "timed_runs", "median_step_s", "p90_step_s", "total_s"]
+    expected += ["resolved_params", "method_origin", "diagnostics"]
     assert list(csv.columns) == expected
     assert len(csv) == len(frame) == 2 and len(pd.read_parquet(tmp_path / "cells.parquet")) == 2
     store = Store(tmp_path / "out")
