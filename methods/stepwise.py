@@ -28,11 +28,13 @@ GRADIENT_EPS = 1e-12  # relative: a self-motion derivative below this is roundin
 
 
 def _rounding_to_zero(derivative: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """``dH_v/dθs`` with components at rounding level (``|d| ≤ GRADIENT_EPS · Σ|T_i||∂H/∂q_i|``) set to
-    0: at a stationary point of H_v along the manifold, Eq. 2's normalisation would otherwise turn
-    the sign of rounding noise into a full step of k·H_v (the paper: "no change where the gradient
-    is 0")."""
-    return np.where(np.abs(derivative) <= GRADIENT_EPS * scale, 0.0, derivative)
+    """``dH_v/dθs`` with components at rounding level set to 0: ``|d_i| ≤ GRADIENT_EPS · max_j s_j``,
+    ``s_j = Σ_i |T_ij| |∂H/∂q_i|`` the size of the terms summed into component j. At a stationary
+    point of H_v along the manifold (or a self-motion joint H does not depend on, such as the Panda's
+    hand rotation), Eq. 2's normalisation and Eq. 3's per-component sign would otherwise turn the
+    sign of rounding noise into a full step of k·H_v (the paper: "no change where the gradient is
+    0")."""
+    return np.where(np.abs(derivative) <= GRADIENT_EPS * float(np.max(scale)), 0.0, derivative)
 
 
 class StepwiseSelfMotion(Method):

@@ -49,9 +49,10 @@ class _Lean:
         result = self.geometry_data.distanceResults[k]
         joint = self.robot_joint[k]
         J = pin.getJointJacobian(self.model, self.data, joint, WORLD)
-        r = np.asarray(result.getNearestPoint1()) - self.data.oMi[joint].translation
+        (rx, ry, rz) = np.asarray(result.getNearestPoint1()) - self.data.oMi[joint].translation
         normal = np.asarray(result.normal)
-        return -(normal @ J[:3] + np.cross(r, normal) @ J[3:])
+        nx, ny, nz = normal
+        return -(normal @ J[:3] + np.array([ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx]) @ J[3:])
 
     def criterion(self, q: np.ndarray) -> tuple[float, np.ndarray]:
         """``(H_v, ∇H_v)``: Eq. 5 on the closest criterion pair."""

@@ -47,10 +47,6 @@ class DistanceReport(NamedTuple):
         return sum(p.distance <= 0.0 for p in self.pairs)
 
 
-def skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 @dataclass
 class DistanceModel:
     """What is needed to evaluate distances; shared, read-only. ``new_evaluator`` gives a
@@ -136,29 +132,32 @@ class DistanceEvaluator:
         return float(np.min(self.raw_distances(q)))
 
     def pair_gradient(self, q: np.ndarray, k: int) -> np.ndarray:
-        """``∂d_k/∂q`` (1 or m/rad per joint) of pair k at q."""
+        """``∂d_k/∂q`` (1 or m/rad per joint) of pair k at q: ``nᵀ(J_p2 − J_p1)`` with, per side,
+        ``nᵀ J_p = nᵀ J_v + (r × n)ᵀ J_ω`` (``J_p = J_v − skew(r) J_ω``, r from the joint to the
+        witness point), computed without forming ``J_p``."""
         self._update(q)
         if self._jacobians_at is None:
             pin.computeJointJacobians(self.dm.model, self.data, q)
             self._jacobians_at = True
         pair = self.dm.geometry.collisionPairs[k]
         res = self.geom_data.distanceResults[k]
-        normal = np.array(res.normal)
+        normal = np.asarray(res.normal)
         g1 = self.dm.geometry.geometryObjects[pair.first]
         g2 = self.dm.geometry.geometryObjects[pair.second]
-        jac = self._point_jacobian(g2.parentJoint, np.array(res.getNearestPoint2())) - self._point_jacobian(
-            g1.parentJoint, np.array(res.getNearestPoint1()))
-        return normal @ jac
+        return (self._projected_point_jacobian(g2.parentJoint, np.asarray(res.getNearestPoint2()), normal)
+                - self._projected_point_jacobian(g1.parentJoint, np.asarray(res.getNearestPoint1()), normal))
 
-    def _point_jacobian(self, joint: int, point: np.ndarray) -> np.ndarray:
+    def _projected_point_jacobian(self, joint: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """``nᵀ J_p`` of the point on ``joint`` (zeros for the fixed world, joint 0)."""
         if joint == 0:
-            return np.zeros((3, self.dm.model.nv))
+            return np.zeros(self.dm.model.nv)
         J = self._joint_jacobians.get(joint)
         if J is None:  # one per joint and configuration, shared by the pairs of its links
             J = self._joint_jacobians[joint] = pin.getJointJacobian(self.dm.model, self.data, joint,
                                                                     pin.LOCAL_WORLD_ALIGNED)
-        r = point - self.data.oMi[joint].translation
-        return J[:3] - skew(r) @ J[3:]
+        rx, ry, rz = point - self.data.oMi[joint].translation
+        nx, ny, nz = normal
+        return normal @ J[:3] + np.array([ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx]) @ J[3:]
 
     def d_min_and_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray]:
         """``d_min`` (m) and ``∂d_min/∂q``: the gradient of the closest criterion pair."""
