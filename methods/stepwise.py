@@ -99,7 +99,8 @@ class StepwiseSelfMotion(Method):
             tangent = self.closed_form_tangent(q)
             if tangent is None:
                 return np.zeros(1)
-            return _rounding_to_zero(np.array([tangent @ grad_h]), np.abs(tangent) @ np.abs(grad_h))
+            dh = float(tangent @ grad_h)  # one component: the filter of _rounding_to_zero, on floats
+            return np.array([0.0 if abs(dh) <= GRADIENT_EPS * float(np.abs(tangent) @ np.abs(grad_h)) else dh])
         J = self.robot.task_jacobian(q, self.problem.task_space, self.data)
         J_o, J_s = J[:, self.o], J[:, self.s]
         try:

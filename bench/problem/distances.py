@@ -71,12 +71,15 @@ class DistanceEvaluator:
         self.dm = dm
         self.data = dm.model.createData()
         self.geom_data = pin.GeometryData(dm.geometry)
-        self._q: np.ndarray | None = None
+        self._q: bytes | None = None  # the configuration the cached results are for, as bytes
+        offsets = dm.pair_offsets if dm.dmin_mode == "centre" else np.zeros(len(dm.pair_offsets))
+        self._criterion_offsets = np.where(dm.criterion_mask, offsets, np.inf)
 
     def _update(self, q: np.ndarray) -> None:
-        if self._q is None or not np.array_equal(q, self._q):
+        key = np.asarray(q, dtype=float).tobytes()
+        if key != self._q:
             pin.computeDistances(self.dm.model, self.data, self.dm.geometry, self.geom_data, q)
-            self._q = np.array(q, copy=True)
+            self._q = key
             self._jacobians_at = None
             self._joint_jacobians = {}
             self._raw = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float,
@@ -103,10 +106,8 @@ class DistanceEvaluator:
 
     def criterion_distances(self, q: np.ndarray) -> np.ndarray:
         """Per pair, the distance that enters ``d_min`` (inf for pairs outside it)."""
-        d = self.raw_distances(q)
-        if self.dm.dmin_mode == "centre":
-            d = d + self.dm.pair_offsets
-        return np.where(self.dm.criterion_mask, d, np.inf)
+        self._update(q)
+        return self._raw + self._criterion_offsets
 
     def report(self, q: np.ndarray) -> DistanceReport:
         self._update(q)
@@ -144,8 +145,10 @@ class DistanceEvaluator:
         normal = np.asarray(res.normal)
         g1 = self.dm.geometry.geometryObjects[pair.first]
         g2 = self.dm.geometry.geometryObjects[pair.second]
-        return (self._projected_point_jacobian(g2.parentJoint, np.asarray(res.getNearestPoint2()), normal)
-                - self._projected_point_jacobian(g1.parentJoint, np.asarray(res.getNearestPoint1()), normal))
+        robot_side = self._projected_point_jacobian(g1.parentJoint, np.asarray(res.getNearestPoint1()), normal)
+        if g2.parentJoint == 0:  # an obstacle: fixed in the world
+            return -robot_side
+        return self._projected_point_jacobian(g2.parentJoint, np.asarray(res.getNearestPoint2()), normal) - robot_side
 
     def _projected_point_jacobian(self, joint: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """``nᵀ J_p`` of the point on ``joint`` (zeros for the fixed world, joint 0)."""
