@@ -21,6 +21,7 @@ import numpy as np
 
 from redbench.method.registry import discover_methods, make_method
 from redbench.perf.floors import floor_can_run, floor_for
+from redbench.perf.pink_peer import pink_available, pink_step_times
 from redbench.problem.problem import load_problem
 from redbench.running.cell import CellResult, harness_series
 from redbench.running.matrix import Cell
@@ -142,7 +143,14 @@ def measure_scene(scene: str, methods: tuple[str, ...] = BUILT_IN, rounds: int =
     if "stepwise" in m and "gpm-improved" in m:
         figures.ratios["stepwise / gpm-improved"] = m["stepwise"].median_us / m["gpm-improved"].median_us
     if "qp" in m:
-        figures.floor_notes["qp / pink"] = "pink is not installed here: not measured"
+        if pink_available():
+            qp = make_method("qp", problem)
+            for barriers, label in ((True, "pink (barriers)"), (False, "pink (no barriers)")):
+                figures.methods[label] = _summary(pink_step_times(problem, qp.p["solver"], barriers,
+                                                                  qp.p["d_safety"], max(3, rounds // 4)))
+                figures.ratios[f"qp / {label}"] = m["qp"].median_us / figures.methods[label].median_us
+        else:
+            figures.floor_notes["qp / pink"] = "pink is not installed here (pip install pin-pink): not measured"
     trajectory = simulate(problem, make_method(contestants[0][0], problem)) if contestants else None
     if trajectory is not None:
         figures.harness_us_per_sample, figures.store_us_per_sample = _harness_and_store_cost(problem, trajectory)
