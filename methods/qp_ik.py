@@ -47,6 +47,54 @@ TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "raise_error": False,
 DEFAULT_SOLVER = "daqp" if "daqp" in qpsolvers.available_solvers else "osqp"
 
 
+class PersistentOSQP:
+    """One OSQP solver for a whole run, set up once and updated every step (new values, same sparsity
+    pattern: P's upper triangle and A = [G; I] kept dense), warm-started from the previous step.
+    A new OSQP per step would redo the setup (and its factorisation's symbolic part) every time."""
+
+    def __init__(self, n: int, m: int, settings: dict):
+        import osqp
+
+        self.osqp, self.n, self.m = osqp, n, m
+        self.settings = {k: v for k, v in settings.items() if k != "raise_error"}
+        self.rows, self.cols = np.triu_indices(n)
+        order = np.lexsort((self.rows, self.cols))  # CSC: column by column, rows ascending
+        self.rows, self.cols = self.rows[order], self.cols[order]
+        self.P_indptr = np.concatenate([[0], np.cumsum(np.arange(1, n + 1))])
+        self.A_indices = np.tile(np.arange(m + n), n)
+        self.A_indptr = np.arange(0, (m + n) * (n + 1), m + n)
+        self.solver = None
+
+    def solve(self, P, c, G, h, lb, ub, warm) -> np.ndarray | None:
+        """The solution, or None; a reused solver that does not converge is set up afresh once
+        (as a new solver per step would be), so reuse never loses a solution."""
+        x = self._solve(P, c, G, h, lb, ub, warm)
+        if x is None:
+            self.solver = None
+            x = self._solve(P, c, G, h, lb, ub, warm)
+        return x
+
+    def _solve(self, P, c, G, h, lb, ub, warm) -> np.ndarray | None:
+        Px = P[self.rows, self.cols]
+        A = np.vstack([G, np.eye(self.n)])
+        Ax = A.ravel(order="F")
+        lower = np.concatenate([np.full(self.m, -np.inf), lb])
+        upper = np.concatenate([h, ub])
+        if self.solver is None:
+            shape = (self.n, self.n)
+            P_csc = scipy.sparse.csc_matrix((Px, self.rows, self.P_indptr), shape=shape)
+            A_csc = scipy.sparse.csc_matrix((Ax, self.A_indices, self.A_indptr), shape=(self.m + self.n, self.n))
+            self.solver = self.osqp.OSQP()
+            self.solver.setup(P=P_csc, q=c, A=A_csc, l=lower, u=upper, **self.settings)
+        else:
+            self.solver.update(q=c, l=lower, u=upper, Px=Px, Ax=Ax)
+        self.solver.warm_start(x=warm)
+        result = self.solver.solve(raise_error=False)
+        if "interrupted" in str(result.info.status):
+            raise KeyboardInterrupt  # the solver caught Ctrl-C: pass it on, it is not a failure
+        return result.x if result.info.status_val == self.osqp.SolverStatus.OSQP_SOLVED else None
+
+
 class QPIK(VelocityMethod):
     name = "qp"
     summary = "QP differential IK (qpsolvers): limits and velocity dampers from coal distances"
@@ -77,6 +125,8 @@ class QPIK(VelocityMethod):
         self.v_max = self.robot.v_max
         self.warm = np.zeros(n)
         self.settings = TIGHT.get(self.p["solver"], {})
+        if self.p["solver"] == "osqp":
+            self.osqp = PersistentOSQP(n, len(problem.distance_model.pair_offsets), self.settings)
 
     def step(self, target, t: float, dt: float) -> np.ndarray:
         n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
@@ -105,14 +155,12 @@ class QPIK(VelocityMethod):
             G[k] = -self.evaluator.pair_gradient(q, int(k))
         lb = np.maximum(-self.v_max, (self.robot.q_lower - q) / dt)
         ub = np.minimum(self.v_max, (self.robot.q_upper - q) / dt)
-        if self.p["solver"] == "osqp":  # OSQP takes sparse matrices
-            P, G = scipy.sparse.csc_matrix(P), scipy.sparse.csc_matrix(G)
-        problem = qpsolvers.Problem(P, c, G, h, lb=lb, ub=ub)
-        solution = qpsolvers.solve_problem(problem, solver=p["solver"], initvals=self.warm, **self.settings)
-        info = solution.extras.get("info")
-        if info is not None and "interrupted" in str(getattr(info, "status", "")):
-            raise KeyboardInterrupt  # the solver caught Ctrl-C: pass it on, it is not a failure
-        v = solution.x if solution.found else None
+        if self.p["solver"] == "osqp":
+            v = self.osqp.solve(P, c, G, h, lb, ub, self.warm)
+        else:
+            problem = qpsolvers.Problem(P, c, G, h, lb=lb, ub=ub)
+            solution = qpsolvers.solve_problem(problem, solver=p["solver"], initvals=self.warm, **self.settings)
+            v = solution.x if solution.found else None
         if v is None or not np.all(np.isfinite(v)):
             raise MethodFailure(f"QP ({p['solver']}) found no solution at t = {t:.4g} s")
         self.warm = v
