@@ -56,7 +56,8 @@ class PersistentOSQP:
         import osqp
 
         self.osqp, self.n, self.m = osqp, n, m
-        self.settings = {k: v for k, v in settings.items() if k != "raise_error"}
+        # polishing: an active-set refinement of the ADMM solution (as exact as daqp where it succeeds)
+        self.settings = {**{k: v for k, v in settings.items() if k != "raise_error"}, "polishing": True}
         self.rows, self.cols = np.triu_indices(n)
         order = np.lexsort((self.rows, self.cols))  # CSC: column by column, rows ascending
         self.rows, self.cols = self.rows[order], self.cols[order]
