@@ -45,3 +45,15 @@ def write_store(directory, cells: list[tuple[str, str, dict, Series | None, str]
                                              metrics, series, 0.0), "test")
     store.close()
     return Path(directory)
+
+
+def claims_of(directory) -> dict:
+    """The paper's claims evaluated on a store, by claim number ("1" … "7b")."""
+    from redbench.reporting.claims import evaluate_claims
+    from redbench.reporting.results_view import ResultsView
+
+    view = ResultsView(directory)
+    try:
+        return {c.number: c for c in evaluate_claims(view)}
+    finally:
+        view.close()

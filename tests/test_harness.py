@@ -11,7 +11,7 @@ import pytest
 
 from redbench.problem.path import PathSamples
 from redbench.problem.problem import load_problem
-from redbench.reporting.claims import HOLDS, evaluate_claims
+from redbench.reporting.claims import HOLDS
 from redbench.reporting.results_view import ResultsView
 from redbench.running.cell import harness_series
 from redbench.running.matrix import load_matrix
@@ -19,7 +19,7 @@ from redbench.running.runner import run_matrix
 from redbench.running.simulate import Trajectory
 from redbench.running.store import Store
 from tests.handcalc import fk_3r_joints, point_segment_distance
-from tests.synthetic import make_series, write_store
+from tests.synthetic import claims_of, make_series, write_store
 
 CENTRE, RADIUS = np.array([0.085, 0.060]), 0.040  # S1's circle (m)
 K_P, LAMBDA = 1.0 / 1e-6, 0.045  # 1 per mm², 45 mm
@@ -48,14 +48,6 @@ def test_harness_measurements_by_hand_on_a_known_trajectory():
 RAMP = np.linspace(0, 1, 11)[:, None] * np.array([[0.1, 0.2, 0.3]])
 
 
-def claims(directory) -> dict:
-    view = ResultsView(directory)
-    try:
-        return {c.number: c for c in evaluate_claims(view)}
-    finally:
-        view.close()
-
-
 def test_claims_read_the_scenes_own_cells_not_the_k_sweep(tmp_path):
     """The stepwise cells at the scene's k track exactly; the k-sweep cells beside them do not and
     fluctuate the other way: a claim that picked a sweep cell would flip its verdict."""
@@ -68,7 +60,7 @@ def test_claims_read_the_scenes_own_cells_not_the_k_sweep(tmp_path):
         cells += [(scene, "stepwise", {"k": k}, off, "ok") for k in (0.001, 0.006)]
     cells[-1] = ("paper-s2-lambda40", "stepwise", {"k": 0.006}, make_series(jumpy), "ok")
     write_store(tmp_path / "s", cells)
-    found = claims(tmp_path / "s")
+    found = claims_of(tmp_path / "s")
     assert found["1"].verdict == HOLDS  # would fail on the 1 mm sweep cells
     assert found["4"].verdict == HOLDS  # λ 40 (own cell smooth) below λ 45 (own cell jumpy)
     assert found["7b"].verdict != HOLDS  # the sweep cells' 1 mm error is what 7b must see

@@ -9,26 +9,17 @@ import pandas as pd
 import pytest
 
 from redbench.cli import main
-from redbench.reporting.claims import FAILS, HOLDS, MISSING, evaluate_claims
+from redbench.reporting.claims import FAILS, HOLDS, MISSING
 from redbench.reporting.compare import compare
 from redbench.reporting.report import build_report
-from redbench.reporting.results_view import ResultsView
 from redbench.reporting.sgm import normalised_sgm, shifted_geometric_mean
 from redbench.running.export import export
 from redbench.running.matrix import load_matrix
 from redbench.running.metrics import TIMING_COLUMNS
 from redbench.running.runner import run_matrix
-from tests.synthetic import make_series, write_store
+from tests.synthetic import claims_of, make_series, write_store
 
 RAMP = np.linspace(0, 1, 11)[:, None] * np.array([[0.1, 0.2, 0.3]])
-
-
-def claims_of(directory):
-    view = ResultsView(directory)
-    try:
-        return {c.number: c for c in evaluate_claims(view)}
-    finally:
-        view.close()
 
 
 def test_claim_verdicts_follow_the_stored_figures(tmp_path):
