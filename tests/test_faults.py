@@ -64,6 +64,15 @@ def test_stuck_and_dying_cells_are_rows_and_the_run_goes_on(tmp_path, workers):
     assert summary.ran == 6 and summary.crashed == 2
 
 
+def test_timeout_bounds_a_cell_that_never_reaches_its_first_step(tmp_path):
+    matrix = load_matrix(fault_matrix(tmp_path, ["hangs-in-reset", "gpm"]))
+    start = time.monotonic()
+    run_matrix(matrix, tmp_path / "out", timeout=1.0, progress=False)
+    assert time.monotonic() - start < 20
+    rows = statuses(tmp_path / "out")
+    assert rows["hangs-in-reset"][0] == "timeout" and rows["gpm"][0] == "ok"
+
+
 @pytest.mark.slow
 def test_stuck_and_dying_cells_under_dask(tmp_path):
     matrix = load_matrix(fault_matrix(tmp_path, ["hangs", "exits", "gpm"]))

@@ -54,3 +54,12 @@ class Fails(_Still):
 
     def fault(self):
         raise MethodFailure("no configuration at this step (by design)")
+
+
+class HangsInReset(_Still):
+    """Never gets to its first step: the soft check between steps cannot fire, the hard one must."""
+
+    name = "hangs-in-reset"
+
+    def reset(self, problem, q0):
+        time.sleep(3600)
