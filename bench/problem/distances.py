@@ -74,6 +74,8 @@ class DistanceEvaluator:
         self._q: bytes | None = None  # the configuration the cached results are for, as bytes
         offsets = dm.pair_offsets if dm.dmin_mode == "centre" else np.zeros(len(dm.pair_offsets))
         self._criterion_offsets = np.where(dm.criterion_mask, offsets, np.inf)
+        # every pair in d_min with one offset: the closest pair gives d_min too
+        self._uniform_criterion = bool(np.all(dm.criterion_mask)) and float(np.ptp(offsets)) == 0.0
 
     def _update(self, q: np.ndarray) -> None:
         key = np.asarray(q, dtype=float).tobytes()
@@ -90,14 +92,22 @@ class DistanceEvaluator:
         self._update(q)
         return self._raw.copy()
 
-    def measure(self, q: np.ndarray, frame: int, out_distances: np.ndarray, out_point: np.ndarray) -> None:
-        """One distance pass at q for the harness: every pair's signed distance into
-        ``out_distances`` and the world position of ``frame`` into ``out_point`` (m)."""
-        pin.computeDistances(self.dm.model, self.data, self.dm.geometry, self.geom_data, q)
+    def measure(self, q: np.ndarray, frame: int, out_point: np.ndarray) -> tuple[float, float, int]:
+        """One distance pass at q for the harness: ``(d_min, clearance, contacts)`` (m, m, pairs at
+        d ≤ 0), and the world position of ``frame`` into ``out_point`` (m).
+
+        ``computeDistances`` returns the closest pair; where every pair enters d_min with the same
+        offset and that pair is clear, d_min, clearance and contacts follow from it alone, and the
+        other results are not read (reading one through Python costs more than coal computing it)."""
+        closest = pin.computeDistances(self.dm.model, self.data, self.dm.geometry, self.geom_data, q)
         self._q = None  # the cached state is no longer that of a known q
-        out_distances[:] = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float,
-                                       len(out_distances))
         out_point[:] = pin.updateFramePlacement(self.dm.model, self.data, frame).translation
+        if self._uniform_criterion:
+            clearance = self.geom_data.distanceResults[closest].min_distance
+            if clearance > 0.0:
+                return clearance + self._criterion_offsets[closest], clearance, 0
+        raw = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float, len(self._criterion_offsets))
+        return float((raw + self._criterion_offsets).min()), float(raw.min()), int(np.count_nonzero(raw <= 0.0))
 
     def frame_translation(self, q: np.ndarray, frame: int) -> np.ndarray:
         """World position (m) of ``frame`` at q, from the forward kinematics of the distance pass."""

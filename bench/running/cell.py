@@ -58,22 +58,18 @@ def _simulate_with_deadline(problem, method, deadline: float | None):
 def harness_series(problem, trajectory, step_s: np.ndarray) -> Series:
     """The harness's measurements at every sample (same FK and distances for every method): one
     coal distance pass per sample (``computeDistances``, whose forward kinematics also place the
-    task frame), then d_min, clearance, H_v (Eq. 5) and contacts for all samples at once."""
+    task frame) gives d_min, clearance and contacts; H_v (Eq. 5) for all samples at once."""
     ev = problem.distances()
     frame = problem.robot.task_frame_id
     n = len(trajectory.q)
-    raw = np.empty((n, len(problem.distance_model.pair_offsets)))
     end = np.empty((n, 3))
+    d_min, clearance, contacts = np.empty(n), np.empty(n), np.empty(n, dtype=int)
     for i, q in enumerate(trajectory.q):
-        ev.measure(q, frame, raw[i], end[i])
-    dm = problem.distance_model
-    criterion = raw + dm.pair_offsets if dm.dmin_mode == "centre" else raw
-    d_min = np.where(dm.criterion_mask, criterion, np.inf).min(axis=1)
+        d_min[i], clearance[i], contacts[i] = ev.measure(q, frame, end[i])
     crit = problem.criterion
     h = np.where(d_min <= crit.lam, crit.k_p * (d_min - crit.lam) ** 2, 0.0)
     return Series(t=trajectory.samples.times.copy(), q=trajectory.q.copy(), target=trajectory.samples.points.copy(),
-                  end_point=end, d_min=d_min, clearance=raw.min(axis=1), h=h,
-                  contacts=np.count_nonzero(raw <= 0.0, axis=1), step_s=step_s)
+                  end_point=end, d_min=d_min, clearance=clearance, h=h, contacts=contacts, step_s=step_s)
 
 
 def _diagnostics(method) -> dict:

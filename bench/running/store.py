@@ -56,7 +56,9 @@ class Store:
                 self.directory.mkdir(parents=True, exist_ok=True)
                 self.conn = sqlite3.connect(self.path, timeout=60)
                 self.conn.execute("PRAGMA journal_mode=WAL")
-                self.conn.execute("PRAGMA synchronous=FULL")
+                # WAL + NORMAL: a commit survives the process being killed (SIGKILL) and never corrupts the
+                # store; only a power cut may lose the last commits. FULL would fsync every cell.
+                self.conn.execute("PRAGMA synchronous=NORMAL")
                 self.conn.executescript(SCHEMA)
             present = {row[1] for row in self.conn.execute("PRAGMA table_info(cells)")}
             if not present:
