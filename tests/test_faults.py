@@ -157,7 +157,7 @@ def test_a_failing_store_write_stops_the_run_with_one_line(tmp_path):
     store = Store(out)
     assert store.integrity() == "ok"
     for cell in store.cells():  # every stored cell whole: its metrics and every sample of its series
-        n = store.conn.execute("SELECT COUNT(*) FROM series WHERE key = ?", (cell["key"],)).fetchone()[0]
+        n = len(store.series(cell["key"]).t)
         assert n == cell["metrics"]["steps"] + 1
     assert "gpm" in {c["method"] for c in store.cells() if c["scene"] == "paper-s1"}  # kept
     store.close()

@@ -181,7 +181,7 @@ def test_sigkill_part_way_then_resume_stores_every_cell_once(tmp_path):
     assert all(c["status"] == "ok" for c in cells)
     assert store.integrity() == "ok"
     for c in cells:  # every stored cell has its whole series, exactly once
-        n = store.conn.execute("SELECT COUNT(*) FROM series WHERE key = ?", (c["key"],)).fetchone()[0]
+        n = len(store.series(c["key"]).t)
         assert n == c["metrics"]["steps"] + 1
     store.close()
 
@@ -208,3 +208,24 @@ def test_ctrl_c_stops_cleanly_with_finished_cells_stored(tmp_path, workers):
     assert 2 <= len(cells) < 18 and all(c["status"] == "ok" for c in cells)
     assert store.integrity() == "ok"
     store.close()
+
+
+def test_a_store_written_before_cell_series_is_still_read(tmp_path):
+    """Stores of earlier versions kept a row per sample in `series`, vectors as JSON or bytes."""
+    import json as _json
+    import sqlite3 as _sqlite3
+
+    import numpy as np
+
+    store = Store(tmp_path / "old")
+    store.close()
+    with _sqlite3.connect(tmp_path / "old" / "results.sqlite") as conn:
+        conn.execute("DROP TABLE cell_series")
+        for k in range(3):
+            q = _json.dumps([0.1 * k, 0.2, 0.3]) if k < 2 else np.array([0.2, 0.2, 0.3], "<f8").tobytes()
+            conn.execute("INSERT INTO series VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                         ("old-key", k, 0.1 * k, q, _json.dumps([1.0, 2.0, 0.0]), _json.dumps([1.0, 2.0, 0.0]),
+                          0.04, 0.01, 0.0, 0, 1e-4))
+    series = Store(tmp_path / "old", readonly=True).series("old-key")
+    np.testing.assert_allclose(series.q, [[0.0, 0.2, 0.3], [0.1, 0.2, 0.3], [0.2, 0.2, 0.3]])
+    assert series.target.shape == (3, 3) and list(series.contacts) == [0, 0, 0]

@@ -3,9 +3,9 @@
 Tables: ``runs`` (one per ``redbench run``: matrix, start time, environment as JSON),
 ``cells`` (one row per finished cell: key, scene, method, the parameters the matrix set, every
 parameter value used, the method's origin, repeat, status, message, metrics as JSON, the run it
-belongs to) and ``series`` (per cell and sample: time, q, target,
-end point (float64 vectors as little-endian bytes; stores written before hold JSON, read alike),
-d_min, clearance, H_v, contacts, step time). A finished cell is written in one
+belongs to) and ``cell_series`` (per cell, one little-endian array per column: time, q, target,
+end point, d_min, clearance, H_v, contacts, step time; stores written before kept a row per sample
+in ``series``, still read). A finished cell is written in one
 transaction, so a killed run loses at most the cells in flight.
 """
 
@@ -34,8 +34,14 @@ CREATE TABLE IF NOT EXISTS cells (
 CREATE TABLE IF NOT EXISTS series (
     key TEXT, step INTEGER, t REAL, q TEXT, target TEXT, end_point TEXT, d_min REAL, clearance REAL,
     h REAL, contacts INTEGER, step_s REAL, PRIMARY KEY (key, step));
+CREATE TABLE IF NOT EXISTS cell_series (
+    key TEXT PRIMARY KEY, samples INTEGER, joints INTEGER, t BLOB, q BLOB, target BLOB, end_point BLOB,
+    d_min BLOB, clearance BLOB, h BLOB, contacts BLOB, step_s BLOB);
 CREATE TABLE IF NOT EXISTS run_cells (run_id INTEGER, key TEXT, PRIMARY KEY (run_id, key));
 """
+# a cell's series, one little-endian array per column (``cell_series``); ``series`` (a row per sample)
+# is where stores written before kept them, still read
+SERIES_COLUMNS = ("t", "q", "target", "end_point", "d_min", "clearance", "h", "contacts", "step_s")
 STATUSES = ("ok", "failed", "timeout", "skipped", "crashed")
 # columns added after the first stores were written: (name, SQL type), added on open if missing
 ADDED_CELL_COLUMNS = (("resolved_params", "TEXT"), ("method_origin", "TEXT"), ("diagnostics", "TEXT"))
@@ -67,6 +73,7 @@ class Store:
                 if name not in present and not readonly:
                     self.conn.execute(f"ALTER TABLE cells ADD COLUMN {name} {kind}")
             self.columns = present | {name for name, _ in ADDED_CELL_COLUMNS if not readonly}
+            self.tables = {row[0] for row in self.conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         except sqlite3.DatabaseError as exc:
             raise RedbenchError(f"{self.path} is not a usable redbench store ({exc}); give another folder or move "
                                 f"the file away") from None
@@ -97,6 +104,7 @@ class Store:
         """Store one finished cell (replacing an earlier row of the same key) in one transaction."""
         with self.conn:
             self.conn.execute("DELETE FROM series WHERE key = ?", (cell.key,))
+            self.conn.execute("DELETE FROM cell_series WHERE key = ?", (cell.key,))
             self.conn.execute(
                 "INSERT OR REPLACE INTO cells (key, run_id, scene, method, params, repeat, status, message, metrics, "
                 "wall_s, finished, code_version, resolved_params, method_origin, diagnostics) "
@@ -107,12 +115,10 @@ class Store:
                  json.dumps(result.diagnostics, sort_keys=True) if result.diagnostics else None))
             if result.series is not None:
                 s = result.series
-                vectors = [np.ascontiguousarray(v, dtype="<f8") for v in (s.q, s.target, s.end_point)]
-                self.conn.executemany(
-                    "INSERT INTO series VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    zip([cell.key] * len(s.t), range(len(s.t)), s.t.tolist(), *(map(bytes, v) for v in vectors),
-                        s.d_min.tolist(), s.clearance.tolist(), s.h.tolist(), np.asarray(s.contacts).tolist(),
-                        s.step_s.tolist()))
+                blobs = [np.ascontiguousarray(getattr(s, c), dtype="<i8" if c == "contacts" else "<f8").tobytes()
+                         for c in SERIES_COLUMNS]
+                self.conn.execute("INSERT INTO cell_series VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                                  (cell.key, len(s.t), s.q.shape[1], *blobs))
 
     def latest_run(self) -> dict | None:
         row = self.conn.execute("SELECT id, matrix, started, code_version, environment FROM runs "
@@ -141,6 +147,21 @@ class Store:
         return sorted(rows, key=lambda r: (r["scene"], r["method"], r["params"], r["repeat"]))
 
     def series(self, key: str) -> Series | None:
+        """A cell's stored series, or None (a cell that did not finish ok has none)."""
+        if "cell_series" in self.tables:
+            row = self.conn.execute(f"SELECT samples, joints, {', '.join(SERIES_COLUMNS)} FROM cell_series "
+                                    "WHERE key = ?", (key,)).fetchone()
+            if row is not None:
+                n, joints, *blobs = row
+                columns = {c: np.frombuffer(b, dtype="<i8" if c == "contacts" else "<f8").copy()
+                           for c, b in zip(SERIES_COLUMNS, blobs)}
+                for c, width in (("q", joints), ("target", 3), ("end_point", 3)):
+                    columns[c] = columns[c].reshape(n, width)
+                return Series(**columns)
+        return self._per_sample_series(key)
+
+    def _per_sample_series(self, key: str) -> Series | None:
+        """A series in the per-sample ``series`` table of stores written before ``cell_series``."""
         rows = self.conn.execute("SELECT t, q, target, end_point, d_min, clearance, h, contacts, step_s FROM series "
                                  "WHERE key = ? ORDER BY step", (key,)).fetchall()
         if not rows:
