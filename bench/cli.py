@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import math
 import sqlite3
 import sys
@@ -57,7 +58,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
             print(f"{name}  (cannot load: {unavailable[name]})")
             continue
         cls = sources[name].cls
-        print(f"{name}: {cls.summary}  [{sources[name].origin}]")
+        missing = [d for d in cls.requires.dependencies if importlib.util.find_spec(d) is None]
+        note = f"  (unavailable here: needs {', '.join(missing)}; {cls.requires.install_hint})" if missing else ""
+        print(f"{name}: {cls.summary}  [{sources[name].origin}]{note}")
         for param in cls.params:
             print(f"    {param.describe()}")
     return 0

@@ -88,11 +88,13 @@ class Requirements:
         analytic_manifold: needs ``problem.robot.manifold(problem.task_space)`` (paper §3.1, §4).
         task_spaces: the task spaces it can track (``"xy"``, ``"xyz"``, ``"pose"``); None: all.
         dependencies: importable module names (optional dependencies such as ``"pink"``).
+        install_hint: how to get them, appended to the reason a missing one gives.
     """
 
     analytic_manifold: bool = False
     task_spaces: tuple[str, ...] | None = None
     dependencies: tuple[str, ...] = ()
+    install_hint: str = ""
 
 
 class Method(ABC):
@@ -133,7 +135,7 @@ class Method(ABC):
             return f"needs an analytic self-motion manifold; robot {problem.robot.name!r} has none"
         for dep in req.dependencies:
             if importlib.util.find_spec(dep) is None:
-                return f"needs the optional dependency {dep!r}"
+                return f"needs the optional dependency {dep!r}" + (f" ({req.install_hint})" if req.install_hint else "")
         return None
 
     def diagnostics(self) -> dict[str, float]:

@@ -1,0 +1,69 @@
+"""The pink peer: against a hand-built QP of the same tasks, through the conformance kit and
+`redbench run`, and listed as unavailable with the install hint where pink is missing."""
+
+import importlib.util
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import redbench
+from redbench.method.registry import make_method
+
+pytest.importorskip("pink")  # the peers extra: installed by scripts/setup-env
+
+
+def test_one_pink_step_equals_a_hand_built_qp_of_the_same_tasks():
+    """Position frame task (cost 1, orientation 0, gain 1) and posture task (cost 1e-3) at q0 on the
+    Panda, no barrier, limits inactive: Δq = −H⁻¹c with H = (WJ)ᵀWJ + w_p²I + μI, c = (We)ᵀWJ,
+    e = log6(T_b⁻¹T_t), J = −Jlog6(T_t⁻¹T_b) J_b (Pinocchio only)."""
+    problem = redbench.load_problem("panda-spheres")
+    method = make_method("pink", problem, barriers=False, substep=1.0)
+    method.reset(problem, problem.q0.copy())
+    samples = problem.samples
+    target, dt = problem.target(samples.points[1]), float(samples.times[1] - samples.times[0])
+    q_pink = method.step(target, float(samples.times[1]), dt)
+
+    robot = problem.robot
+    model, data, q0 = robot.model, robot.model.createData(), problem.q0
+    pin.framesForwardKinematics(model, data, q0)
+    T_b = data.oMf[robot.task_frame_id]
+    T_t = pin.SE3(T_b.rotation, np.asarray(target))
+    e = pin.log6(T_b.actInv(T_t)).vector
+    J_b = pin.computeFrameJacobian(model, data, q0, robot.task_frame_id, pin.LOCAL)
+    J = -pin.Jlog6(T_t.actInv(T_b)) @ J_b
+    W = np.diag([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+    WJ = W @ J
+    H = WJ.T @ WJ + (1e-3**2 + 1e-12) * np.eye(robot.nq)
+    c = (W @ e) @ WJ
+    dq = -np.linalg.solve(H, c)
+    np.testing.assert_allclose(q_pink - q0, dq, atol=1e-6)
+    assert np.linalg.norm(robot.task_point(q_pink) - target) < 1e-4  # one step reaches the sample
+
+
+@pytest.mark.parametrize("scene", ["paper-s2", "panda-spheres"])
+def test_pink_passes_the_conformance_kit(scene):
+    problem = redbench.load_problem(scene)
+    trajectory = redbench.check_method(lambda: make_method("pink", problem), problem, tracking_tolerance=1e-3)
+    evaluator = problem.distances()
+    assert min(evaluator.raw_distances(q).min() for q in trajectory.q) > 0  # the barrier keeps it clear
+
+
+def test_pink_through_redbench_run(tmp_path):
+    matrix = tmp_path / "m.toml"
+    matrix.write_text('name = "peers"\ntiming_repeats = 0\n[[groups]]\nscenes = ["paper-s1", "panda-spheres"]\n'
+                      'methods = ["pink", "qp"]\n')
+    proc = subprocess.run([sys.executable, "-m", "redbench.cli", "run", str(matrix), "--out", str(tmp_path / "o"),
+                           "--strict"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "pink" in proc.stdout
+
+
+def test_without_pink_the_method_says_how_to_get_it(monkeypatch):
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "pink" else real(name, *a))
+    problem = redbench.load_problem("paper-s2")
+    reason = make_method("pink", problem).cannot_run(problem)
+    assert reason == "needs the optional dependency 'pink' (install the peers extra: pip install 'redbench[peers]')"
