@@ -96,3 +96,87 @@ class PinkIK(Method):
         except self.pink.exceptions.PinkError as exc:
             raise MethodFailure(f"pink: {type(exc).__name__}: {exc}") from None
         self.configuration.update(self.configuration.integrate(velocity, dt))
+
+
+def drake_kinematic_plant(robot):
+    """A finalized Drake MultibodyPlant of the robot's URDF, kinematics only (visual and collision
+    elements removed: the distances stay coal's), its root welded to the world and every joint the
+    Pinocchio model does not have (the Panda's fingers) made fixed; and, per Pinocchio joint, the
+    index of its position in the plant."""
+    import re
+    from pathlib import Path
+
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    text = Path(robot.urdf_path).read_text()
+    text = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>|<mimic[^>]*/>", "", text, flags=re.S)
+    for name in re.findall(r'<joint\s+name="([^"]+)"\s+type="(?:prismatic|revolute|continuous)"', text):
+        if name not in robot.joint_names:
+            text = re.sub(rf'(<joint\s+name="{re.escape(name)}"\s+type=")\w+(")', r"\1fixed\2", text)
+    plant = MultibodyPlant(0.0)
+    (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
+    plant.WeldFrames(plant.world_frame(), plant.get_body(plant.GetBodyIndices(instance)[0]).body_frame())
+    plant.Finalize()
+    index = [plant.GetJointByName(name).position_start() for name in robot.joint_names]
+    return plant, index
+
+
+class DrakeDiffIK(Method):
+    name = "drake-diffik"
+    summary = ("Drake's DoDifferentialInverseKinematics on the same URDF: end-effector pose feedback, joint "
+               "position and velocity limits (obstacles and H_v not expressed)")
+    requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
+    params = (
+        Param("joint_centering_gain", float, 0.0, "1/s", "K: pull towards q0 in the null space", low=0.0),
+        PERIOD_PARAM,
+    )
+
+    def reset(self, problem, q0: np.ndarray) -> None:
+        from pydrake.multibody.inverse_kinematics import (
+            DifferentialInverseKinematicsParameters,
+            DifferentialInverseKinematicsStatus,
+        )
+
+        robot = problem.robot
+        self.plant, self.index = drake_kinematic_plant(robot)
+        self.context = self.plant.CreateDefaultContext()
+        self.frame = self.plant.GetFrameByName(robot.task_frame)
+        n = self.plant.num_positions()
+        self.params = DifferentialInverseKinematicsParameters(n, self.plant.num_velocities())
+        lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
+        lower[self.index], upper[self.index] = robot.q_lower, robot.q_upper
+        v_max = np.full(n, np.inf)
+        v_max[self.index] = robot.v_max
+        self.params.set_joint_position_limits((lower, upper))
+        self.params.set_joint_velocity_limits((-v_max, v_max))
+        self.params.set_joint_centering_gain(self.p["joint_centering_gain"] * np.eye(n))
+        # Drake's spatial velocity is [ω; v], expressed in the end-effector frame E
+        flags = {"xy": [False, False, False, True, True, False], "xyz": [False] * 3 + [True] * 3, "pose": [True] * 6}
+        self.params.set_end_effector_velocity_flag(flags[problem.task_space])
+        self.solved = DifferentialInverseKinematicsStatus.kSolutionFound
+        self.q = np.array(q0, float)
+        self.positions = np.zeros(n)
+        self.positions[self.index] = self.q
+        self.nominal = self.positions.copy()
+        self.params.set_nominal_joint_position(self.nominal)
+        self.plant.SetPositions(self.context, self.positions)
+        self.start = self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), self.frame)
+
+    def step(self, target, t: float, dt: float) -> np.ndarray:
+        from pydrake.math import RigidTransform
+        from pydrake.multibody.inverse_kinematics import DoDifferentialInverseKinematics
+
+        if isinstance(target, pin.SE3):
+            desired = RigidTransform(target.homogeneous)
+        else:
+            position = self.start.translation().copy()
+            position[: len(target)] = target
+            desired = RigidTransform(self.start.rotation(), position)
+        self.params.set_time_step(dt)
+        self.plant.SetPositions(self.context, self.positions)
+        result = DoDifferentialInverseKinematics(self.plant, self.context, desired, self.frame, self.params)
+        if result.status != self.solved:
+            raise MethodFailure(f"Drake DiffIK: {result.status.name} at t = {t:.4g} s")
+        self.positions = self.positions + np.asarray(result.joint_velocities) * dt
+        return self.positions[self.index].copy()

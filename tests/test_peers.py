@@ -67,3 +67,27 @@ def test_without_pink_the_method_says_how_to_get_it(monkeypatch):
     problem = redbench.load_problem("paper-s2")
     reason = make_method("pink", problem).cannot_run(problem)
     assert reason == "needs the optional dependency 'pink' (install the peers extra: pip install 'redbench[peers]')"
+
+
+def test_one_drake_diffik_step_is_the_least_norm_velocity_by_pinocchio():
+    """No limit active and no centering: DiffIK's v minimises ‖v‖ subject to J v = V with
+    V = (p_desired − p)/dt, so v = J⁺V with Pinocchio's translational Jacobian."""
+    pytest.importorskip("pydrake")
+    problem = redbench.load_problem("panda-spheres")
+    method = make_method("drake-diffik", problem)
+    method.reset(problem, problem.q0.copy())
+    samples = problem.samples
+    target, dt = problem.target(samples.points[1]), float(samples.times[1] - samples.times[0])
+    q_drake = method.step(target, float(samples.times[1]), dt)
+    robot = problem.robot
+    J = robot.task_jacobian(problem.q0, "xyz")
+    V = (np.asarray(target) - robot.task_point(problem.q0)) / dt
+    v = J.T @ np.linalg.solve(J @ J.T, V)
+    np.testing.assert_allclose((q_drake - problem.q0) / dt, v, atol=1e-6)
+
+
+@pytest.mark.parametrize("scene", ["paper-s2", "panda-spheres", "window"])
+def test_drake_diffik_tracks_and_passes_the_conformance_kit(scene):
+    pytest.importorskip("pydrake")
+    problem = redbench.load_problem(scene)
+    redbench.check_method(lambda: make_method("drake-diffik", problem), problem, tracking_tolerance=1e-3)
