@@ -110,7 +110,7 @@ def drake_kinematic_plant(robot):
     from pydrake.multibody.plant import MultibodyPlant
 
     text = Path(robot.urdf_path).read_text()
-    text = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>|<mimic[^>]*/>", "", text, flags=re.S)
+    text = re.sub(r"<visual\b.*?</visual>|<collision\b.*?</collision>|<mimic[^>]*/>", "", text, flags=re.S)
     for name in re.findall(r'<joint\s+name="([^"]+)"\s+type="(?:prismatic|revolute|continuous)"', text):
         if name not in robot.joint_names:
             text = re.sub(rf'(<joint\s+name="{re.escape(name)}"\s+type=")\w+(")', r"\1fixed\2", text)
@@ -179,4 +179,114 @@ class DrakeDiffIK(Method):
         if result.status != self.solved:
             raise MethodFailure(f"Drake DiffIK: {result.status.name} at t = {t:.4g} s")
         self.positions = self.positions + np.asarray(result.joint_velocities) * dt
+        return self.positions[self.index].copy()
+
+
+def _drake_shape(shape, minimum_radius: float = 1e-6):
+    """The Drake shape of a coal shape (a radius-0 segment becomes a 1 µm capsule: Drake's shapes
+    need a positive size)."""
+    from pydrake.geometry import Box, Capsule, Cylinder, Sphere
+
+    kind = type(shape).__name__
+    if kind == "Sphere":
+        return Sphere(max(shape.radius, minimum_radius))
+    if kind == "Capsule":
+        return Capsule(max(shape.radius, minimum_radius), 2 * shape.halfLength)
+    if kind == "Cylinder":
+        return Cylinder(max(shape.radius, minimum_radius), 2 * shape.halfLength)
+    if kind == "Box":
+        return Box(*(2 * np.asarray(shape.halfSide)))
+    raise MethodFailure(f"Drake IK: no Drake shape for coal {kind}")
+
+
+class DrakeIK(Method):
+    name = "drake-ik"
+    summary = ("Drake InverseKinematics per sample: position (or pose) constraint at the target, minimum-distance "
+               "constraint to the scene's obstacles, cost on |q - q_prev|^2, warm start (H_v not expressed)")
+    requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
+    params = (
+        Param("solver", str, "snopt", "", "snopt or ipopt (both in the drake wheel)", choices=("snopt", "ipopt")),
+        Param("min_distance", float, 2e-4, "m", "lower bound on every robot-obstacle distance (the QP IK's d_s)",
+              low=0.0),
+        Param("influence", float, 0.02, "m", "distance beyond which a pair is ignored (the QP IK's d_i)", low=1e-6),
+        Param("tolerance", float, 1e-7, "m", "half-width of the position constraint box", low=0.0),
+        PERIOD_PARAM,
+    )
+
+    def reset(self, problem, q0: np.ndarray) -> None:
+        import re
+        from pathlib import Path
+
+        from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+        from pydrake.math import RigidTransform
+        from pydrake.multibody.parsing import Parser
+        from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
+        from pydrake.systems.framework import DiagramBuilder
+
+        robot = problem.robot
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+        text = Path(robot.urdf_path).read_text()
+        text = re.sub(r"<visual\b.*?</visual>|<collision\b.*?</collision>|<mimic[^>]*/>", "", text, flags=re.S)
+        for name in re.findall(r'<joint\s+name="([^"]+)"\s+type="(?:prismatic|revolute|continuous)"', text):
+            if name not in robot.joint_names:
+                text = re.sub(rf'(<joint\s+name="{re.escape(name)}"\s+type=")\w+(")', r"\1fixed\2", text)
+        (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
+        plant.WeldFrames(plant.world_frame(), plant.get_body(plant.GetBodyIndices(instance)[0]).body_frame())
+        friction = CoulombFriction(0.5, 0.5)
+        model = robot.model
+        robot_ids = []
+        for i, geom in enumerate(robot.collision_model.geometryObjects):  # the robot's own coal shapes
+            body_frame = next(f for f in model.frames if f.parentJoint == geom.parentJoint and f.type == pin.BODY)
+            X = body_frame.placement.actInv(geom.placement)
+            robot_ids.append(plant.RegisterCollisionGeometry(
+                plant.GetBodyByName(body_frame.name), RigidTransform(X.homogeneous), _drake_shape(geom.geometry),
+                f"robot-{i}", friction))
+        for geom in problem.geometry_model.geometryObjects:  # the obstacles, fixed in the world
+            if geom.name.startswith("obstacle:"):
+                plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(geom.placement.homogeneous),
+                                                _drake_shape(geom.geometry), geom.name, friction)
+        plant.Finalize()
+        self.diagram = builder.Build()
+        self.context = self.diagram.CreateDefaultContext()
+        scene_graph.collision_filter_manager(scene_graph.GetMyMutableContextFromRoot(self.context)).Apply(
+            CollisionFilterDeclaration().ExcludeWithin(GeometrySet(robot_ids)))  # robot-obstacle pairs only
+        self.plant, self.problem = plant, problem
+        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
+        self.index = [plant.GetJointByName(name).position_start() for name in robot.joint_names]
+        self.frame = plant.GetFrameByName(robot.task_frame)
+        self.positions = np.zeros(plant.num_positions())
+        self.positions[self.index] = q0
+        plant.SetPositions(self.plant_context, self.positions)
+        self.start = plant.CalcRelativeTransform(self.plant_context, plant.world_frame(), self.frame)
+
+    def step(self, target, t: float, dt: float) -> np.ndarray:
+        from pydrake.math import RotationMatrix
+        from pydrake.multibody.inverse_kinematics import InverseKinematics
+        from pydrake.solvers import IpoptSolver, SnoptSolver
+
+        plant, p = self.plant, self.p
+        plant.SetPositions(self.plant_context, self.positions)
+        ik = InverseKinematics(plant, self.plant_context)
+        q = ik.q()
+        if isinstance(target, pin.SE3):
+            position = np.asarray(target.translation)
+            ik.AddOrientationConstraint(self.frame, RotationMatrix(), plant.world_frame(),
+                                        RotationMatrix(np.asarray(target.rotation)), 1e-6)
+        else:
+            position = self.start.translation().copy()
+            position[: len(target)] = target
+        lower, upper = position - p["tolerance"], position + p["tolerance"]
+        if self.problem.task_space == "xy":  # the height is free for a planar task
+            lower[2], upper[2] = -np.inf, np.inf
+        ik.AddPositionConstraint(self.frame, np.zeros(3), plant.world_frame(), lower, upper)
+        ik.AddMinimumDistanceLowerBoundConstraint(p["min_distance"], p["influence"])
+        program = ik.get_mutable_prog()
+        program.AddQuadraticErrorCost(np.eye(len(self.positions)), self.positions, q)
+        program.SetInitialGuess(q, self.positions)
+        solver = SnoptSolver() if p["solver"] == "snopt" else IpoptSolver()
+        result = solver.Solve(program, self.positions, None)
+        if not result.is_success():
+            raise MethodFailure(f"Drake IK ({p['solver']}): {result.get_solution_result()} at t = {t:.4g} s")
+        self.positions = result.GetSolution(q)
         return self.positions[self.index].copy()

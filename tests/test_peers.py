@@ -91,3 +91,26 @@ def test_drake_diffik_tracks_and_passes_the_conformance_kit(scene):
     pytest.importorskip("pydrake")
     problem = redbench.load_problem(scene)
     redbench.check_method(lambda: make_method("drake-diffik", problem), problem, tracking_tolerance=1e-3)
+
+
+@pytest.mark.parametrize("scene", ["paper-s1", "panda-spheres"])
+def test_drake_ik_meets_its_constraints_by_pinocchio_fk_and_coal(scene):
+    """At every sample: the end point within the position box (Pinocchio FK) and every
+    robot-obstacle pair at least min_distance apart (coal; Drake sees a planar link as a 1 µm capsule)."""
+    pytest.importorskip("pydrake")
+    problem = redbench.load_problem(scene)
+    method = make_method("drake-ik", problem)
+    trajectory = redbench.simulate(problem, method)
+    evaluator = problem.distances()
+    for q, point in zip(trajectory.q[1:], trajectory.samples.points[1:]):
+        reached = problem.robot.task_point(q)[: len(problem.target(point))]
+        slack = 1e-6  # SNOPT's feasibility tolerance
+        assert np.abs(reached - problem.target(point)).max() <= method.p["tolerance"] + slack
+        assert evaluator.raw_distances(q).min() >= method.p["min_distance"] - 2e-6
+
+
+def test_drake_ik_with_ipopt_and_the_conformance_kit():
+    pytest.importorskip("pydrake")
+    problem = redbench.load_problem("paper-s2")
+    redbench.check_method(lambda: make_method("drake-ik", problem, solver="ipopt"), problem,
+                          tracking_tolerance=1e-6)
