@@ -148,12 +148,15 @@ def methods_table(view: ResultsView, cells: pd.DataFrame) -> Table:
     """Each method and parameter set with every parameter value it ran with and its origin
     (built-in, an installed distribution and version, or a plugin file and its hash)."""
     origins = view.run["environment"].get("methods", {})
+    summaries = view.run["environment"].get("method_summaries", {})
     rows = []
     for (label, resolved, origin), _ in cells.groupby(["label", "resolved_params", "method_origin"], sort=True):
         method = label.split(" ", 1)[0]
-        rows.append([label, resolved or "(not recorded)", origin or origins.get(method, "(not recorded)")])
-    return Table("Methods: every parameter value used (defaults, the scene's and the matrix's) and where the "
-                 "method came from", ["method", "parameters used", "origin"], rows)
+        rows.append([label, summaries.get(method, ""), resolved or "(not recorded)",
+                     origin or origins.get(method, "(not recorded)")])
+    return Table("Methods: what each does (and, for a peer, what it cannot express), every parameter value used "
+                 "(defaults, the scene's and the matrix's) and where it came from",
+                 ["method", "what it is", "parameters used", "origin"], rows)
 
 
 def build_report(directory: str | Path) -> tuple[Path, Path]:

@@ -179,6 +179,17 @@ class _FolderLock:
         self.file.close()
 
 
+def _summaries(matrix: Matrix) -> dict[str, str]:
+    """Each method's one-line summary (what it does and, for a peer, what it cannot express)."""
+    from redbench.method.registry import method_sources
+
+    try:
+        sources, _ = method_sources(matrix.plugins)
+    except RedbenchError:
+        return {}
+    return {c.method: sources[c.method].cls.summary for c in matrix.cells if c.method in sources}
+
+
 def _raise_terminated(signum, frame):
     raise Terminated()
 
@@ -229,6 +240,7 @@ def _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progr
               f"average of {env['timing']['load_average_1min']}: step times may be inflated (recorded with the run)",
               file=sys.stderr)
     env["methods"] = {c.method: c.method_origin for c in matrix.cells}  # built-in, distribution or file
+    env["method_summaries"] = _summaries(matrix)
     try:
         stored = store.finished_statuses()
         todo = select_cells(matrix, stored, rerun)
