@@ -75,9 +75,7 @@ class PinkIK(Method):
         (and, for ``xy``, q0's height)."""
         if isinstance(target, pin.SE3):
             return target
-        position = self.start.translation.copy()
-        position[: len(target)] = target
-        return pin.SE3(self.start.rotation, position)
+        return pin.SE3(self.start.rotation, _task_position(self.start.translation, target))
 
     def step(self, target, t: float, dt: float) -> np.ndarray:
         n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
@@ -98,28 +96,46 @@ class PinkIK(Method):
         self.configuration.update(self.configuration.integrate(velocity, dt))
 
 
-def drake_kinematic_plant(robot):
-    """A finalized Drake MultibodyPlant of the robot's URDF, kinematics only (visual and collision
-    elements removed: the distances stay coal's), its root welded to the world and every joint the
-    Pinocchio model does not have (the Panda's fingers) made fixed; and, per Pinocchio joint, the
-    index of its position in the plant."""
+def _add_kinematic_urdf(plant, robot) -> None:
+    """Add the robot's URDF to a Drake plant, kinematics only (visual, collision and mimic elements
+    removed: the distances stay coal's), its root welded to the world and every joint the Pinocchio
+    model does not have (the Panda's fingers) made fixed."""
     import re
     from pathlib import Path
 
     from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import MultibodyPlant
 
     text = Path(robot.urdf_path).read_text()
     text = re.sub(r"<visual\b.*?</visual>|<collision\b.*?</collision>|<mimic[^>]*/>", "", text, flags=re.S)
     for name in re.findall(r'<joint\s+name="([^"]+)"\s+type="(?:prismatic|revolute|continuous)"', text):
         if name not in robot.joint_names:
             text = re.sub(rf'(<joint\s+name="{re.escape(name)}"\s+type=")\w+(")', r"\1fixed\2", text)
-    plant = MultibodyPlant(0.0)
     (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
     plant.WeldFrames(plant.world_frame(), plant.get_body(plant.GetBodyIndices(instance)[0]).body_frame())
+
+
+def _position_index(plant, robot) -> list[int]:
+    """Per Pinocchio joint, the index of its position in the finalized plant."""
+    return [plant.GetJointByName(name).position_start() for name in robot.joint_names]
+
+
+def _task_position(start_translation: np.ndarray, target) -> np.ndarray:
+    """The world position a position task asks for: the target's coordinates, the rest (an ``xy``
+    task's height) held at q0's."""
+    position = np.array(start_translation, float)
+    position[: len(target)] = target
+    return position
+
+
+def drake_kinematic_plant(robot):
+    """A finalized kinematic Drake MultibodyPlant of the robot (``_add_kinematic_urdf``) and, per
+    Pinocchio joint, the index of its position in the plant."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(0.0)
+    _add_kinematic_urdf(plant, robot)
     plant.Finalize()
-    index = [plant.GetJointByName(name).position_start() for name in robot.joint_names]
-    return plant, index
+    return plant, _position_index(plant, robot)
 
 
 class DrakeDiffIK(Method):
@@ -155,11 +171,9 @@ class DrakeDiffIK(Method):
         flags = {"xy": [False, False, False, True, True, False], "xyz": [False] * 3 + [True] * 3, "pose": [True] * 6}
         self.params.set_end_effector_velocity_flag(flags[problem.task_space])
         self.solved = DifferentialInverseKinematicsStatus.kSolutionFound
-        self.q = np.array(q0, float)
         self.positions = np.zeros(n)
-        self.positions[self.index] = self.q
-        self.nominal = self.positions.copy()
-        self.params.set_nominal_joint_position(self.nominal)
+        self.positions[self.index] = q0
+        self.params.set_nominal_joint_position(self.positions.copy())
         self.plant.SetPositions(self.context, self.positions)
         self.start = self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), self.frame)
 
@@ -170,9 +184,7 @@ class DrakeDiffIK(Method):
         if isinstance(target, pin.SE3):
             desired = RigidTransform(target.homogeneous)
         else:
-            position = self.start.translation().copy()
-            position[: len(target)] = target
-            desired = RigidTransform(self.start.rotation(), position)
+            desired = RigidTransform(self.start.rotation(), _task_position(self.start.translation(), target))
         self.params.set_time_step(dt)
         self.plant.SetPositions(self.context, self.positions)
         result = DoDifferentialInverseKinematics(self.plant, self.context, desired, self.frame, self.params)
@@ -214,25 +226,15 @@ class DrakeIK(Method):
     )
 
     def reset(self, problem, q0: np.ndarray) -> None:
-        import re
-        from pathlib import Path
-
         from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
         from pydrake.math import RigidTransform
-        from pydrake.multibody.parsing import Parser
         from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
         from pydrake.systems.framework import DiagramBuilder
 
         robot = problem.robot
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-        text = Path(robot.urdf_path).read_text()
-        text = re.sub(r"<visual\b.*?</visual>|<collision\b.*?</collision>|<mimic[^>]*/>", "", text, flags=re.S)
-        for name in re.findall(r'<joint\s+name="([^"]+)"\s+type="(?:prismatic|revolute|continuous)"', text):
-            if name not in robot.joint_names:
-                text = re.sub(rf'(<joint\s+name="{re.escape(name)}"\s+type=")\w+(")', r"\1fixed\2", text)
-        (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
-        plant.WeldFrames(plant.world_frame(), plant.get_body(plant.GetBodyIndices(instance)[0]).body_frame())
+        _add_kinematic_urdf(plant, robot)
         friction = CoulombFriction(0.5, 0.5)
         model = robot.model
         robot_ids = []
@@ -253,7 +255,7 @@ class DrakeIK(Method):
             CollisionFilterDeclaration().ExcludeWithin(GeometrySet(robot_ids)))  # robot-obstacle pairs only
         self.plant, self.problem = plant, problem
         self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
-        self.index = [plant.GetJointByName(name).position_start() for name in robot.joint_names]
+        self.index = _position_index(plant, robot)
         self.frame = plant.GetFrameByName(robot.task_frame)
         self.positions = np.zeros(plant.num_positions())
         self.positions[self.index] = q0
@@ -274,8 +276,7 @@ class DrakeIK(Method):
             ik.AddOrientationConstraint(self.frame, RotationMatrix(), plant.world_frame(),
                                         RotationMatrix(np.asarray(target.rotation)), 1e-6)
         else:
-            position = self.start.translation().copy()
-            position[: len(target)] = target
+            position = _task_position(self.start.translation(), target)
         lower, upper = position - p["tolerance"], position + p["tolerance"]
         if self.problem.task_space == "xy":  # the height is free for a planar task
             lower[2], upper[2] = -np.inf, np.inf
