@@ -21,7 +21,6 @@ import numpy as np
 
 from redbench.method.registry import discover_methods, make_method
 from redbench.perf.floors import floor_can_run, floor_for
-from redbench.perf.pink_peer import pink_available, pink_step_times
 from redbench.problem.problem import load_problem
 from redbench.running.cell import CellResult, harness_series
 from redbench.running.matrix import Cell
@@ -32,6 +31,7 @@ from redbench.running.store import Store
 DEFAULT_SCENES = ("paper-timing", "panda-spheres")
 BUILT_IN = ("stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp")
 SAME_WORK_TOLERANCE = 1e-9
+PINK_LABELS = ("pink (barriers)", "pink (no barriers)")
 
 
 @dataclass
@@ -125,6 +125,13 @@ def measure_scene(scene: str, methods: tuple[str, ...] = BUILT_IN, rounds: int =
             continue
         figures.floor_notes[name] = f"same trajectory to {gap:.1e}"
         contestants.append((f"{name} floor", lambda name=name: floor_for(make_method(name, problem))))
+    pink_reason = known["pink"].cannot_run(problem) if "pink" in known else "the pink method is not registered"
+    if any(label == "qp" for label, _ in contestants) and pink_reason is None:
+        # the suite's own pink peer, with the QP IK's solver and d_s as its barrier's d_min
+        qp = make_method("qp", problem)
+        for label, barriers in zip(PINK_LABELS, (True, False)):
+            contestants.append((label, lambda barriers=barriers: make_method(
+                "pink", problem, solver=qp.p["solver"], d_min=qp.p["d_safety"], barriers=barriers)))
     times: dict[str, list[int]] = {label: [] for label, _ in contestants}
     for round_ in range(rounds + 1):
         for label, make in contestants:
@@ -143,14 +150,11 @@ def measure_scene(scene: str, methods: tuple[str, ...] = BUILT_IN, rounds: int =
     if "stepwise" in m and "gpm-improved" in m:
         figures.ratios["stepwise / gpm-improved"] = m["stepwise"].median_us / m["gpm-improved"].median_us
     if "qp" in m:
-        if pink_available():
-            qp = make_method("qp", problem)
-            for barriers, label in ((True, "pink (barriers)"), (False, "pink (no barriers)")):
-                figures.methods[label] = _summary(pink_step_times(problem, qp.p["solver"], barriers,
-                                                                  qp.p["d_safety"], max(3, rounds // 4)))
-                figures.ratios[f"qp / {label}"] = m["qp"].median_us / figures.methods[label].median_us
-        else:
-            figures.floor_notes["qp / pink"] = "pink is not installed here (pip install pin-pink): not measured"
+        for label in PINK_LABELS:
+            if label in m:
+                figures.ratios[f"qp / {label}"] = m["qp"].median_us / m[label].median_us
+        if PINK_LABELS[0] not in m:
+            figures.floor_notes["qp / pink"] = f"not measured: {pink_reason}"
     trajectory = simulate(problem, make_method(contestants[0][0], problem)) if contestants else None
     if trajectory is not None:
         figures.harness_us_per_sample, figures.store_us_per_sample = _harness_and_store_cost(problem, trajectory)
