@@ -109,11 +109,6 @@ class DistanceEvaluator:
         raw = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float, len(self._criterion_offsets))
         return float((raw + self._criterion_offsets).min()), float(raw.min()), int(np.count_nonzero(raw <= 0.0))
 
-    def frame_translation(self, q: np.ndarray, frame: int) -> np.ndarray:
-        """World position (m) of ``frame`` at q, from the forward kinematics of the distance pass."""
-        self._update(q)
-        return pin.updateFramePlacement(self.dm.model, self.data, frame).translation.copy()
-
     def criterion_distances(self, q: np.ndarray) -> np.ndarray:
         """Per pair, the distance that enters ``d_min`` (inf for pairs outside it)."""
         self._update(q)
