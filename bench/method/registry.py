@@ -121,6 +121,19 @@ def load_plugin_file(path: str | Path) -> dict[str, type[Method]]:
     return found
 
 
+def _claim(sources: dict[str, MethodSource], unavailable: dict[str, str], name: str, source: MethodSource) -> None:
+    """Register ``source`` under ``name``; a name already taken by another class (an installed
+    method, or a method of another plugin) is an error naming both origins."""
+    existing = sources.get(name)
+    if existing is not None and existing.cls is source.cls:
+        return
+    taken = existing.origin if existing is not None else ("an installed method" if name in unavailable else None)
+    if taken:
+        raise RedbenchError(f"method name {name!r} is defined twice: {taken} and {source.origin}; "
+                            f"rename the plugin's method (its `name` attribute)")
+    sources[name] = source
+
+
 def method_sources(plugin_files: Iterable[str | Path] = ()) -> tuple[dict[str, MethodSource], dict[str, str]]:
     """The installed methods plus those of ``plugin_files``; a file method whose name is taken (by an
     installed method or another file) is an error naming both origins."""
@@ -128,30 +141,21 @@ def method_sources(plugin_files: Iterable[str | Path] = ()) -> tuple[dict[str, M
     for plugin in plugin_files:
         digest = _file_digest(plugin)
         for name, cls in load_plugin_file(plugin).items():
-            origin = f"file {Path(plugin).resolve()}"
-            taken = sources[name].origin if name in sources else ("an installed method" if name in unavailable
-                                                                   else None)
-            if taken:
-                raise RedbenchError(f"method name {name!r} is defined twice: {taken} and {origin}; "
-                                    f"rename the plugin's method (its `name` attribute)")
-            sources[name] = MethodSource(cls, origin, digest)
+            _claim(sources, unavailable, name, MethodSource(cls, f"file {Path(plugin).resolve()}", digest))
     return sources, unavailable
 
 
 def get_method(name: str, plugins: dict[str, type[Method]] | None = None) -> type[Method]:
     """The method class registered as ``name`` (entry points, then ``plugins`` from
     ``load_plugin_file``); a plugin name that an installed method has is an error."""
-    methods, unavailable = discover_methods()
+    sources, unavailable = discover_sources()
     for plugin_name, cls in (plugins or {}).items():
-        if plugin_name in methods and methods[plugin_name] is not cls or plugin_name in unavailable:
-            raise RedbenchError(f"method name {plugin_name!r} is defined twice: by an installed method and by "
-                                f"plugin {cls.__module__}; rename the plugin's method")
-        methods[plugin_name] = cls
-    if name in methods:
-        return methods[name]
+        _claim(sources, unavailable, plugin_name, MethodSource(cls, f"plugin {cls.__module__}", ""))
+    if name in sources:
+        return sources[name].cls
     if name in unavailable:
         raise RedbenchError(f"method {name!r} cannot be loaded: {unavailable[name]}")
-    raise UnknownNameError("method", name, list(methods) + list(unavailable))
+    raise UnknownNameError("method", name, list(sources) + list(unavailable))
 
 
 def make_method(name: str, problem=None, plugins: dict[str, type[Method]] | None = None, **overrides) -> Method:
