@@ -79,7 +79,7 @@ def environment() -> dict:
             versions[lib] = metadata.version(lib)
         except metadata.PackageNotFoundError:
             versions[lib] = None
-    status = _git("status", "--porcelain")
+    status = _git("status", "--porcelain", "--", ".", ":(exclude)results")  # results are outputs, not source
     return {
         "cpu": cpu_model(),
         "cpus": os.cpu_count(),
