@@ -162,6 +162,7 @@ class Method(ABC):
         """The next configuration (shape ``(robot.nq,)``, rad/m), given the next target, its time
         ``t`` (s) and the time since the previous sample ``dt`` (s).
 
-        ``target`` is ``problem.target(point)``: a numpy vector for the ``xy`` (2, m) and ``xyz``
-        (3, m) tasks, a ``pinocchio.SE3`` for ``pose``. Raise :class:`~redbench.errors.MethodFailure`
+        ``target`` is ``problem.target(point, rotation)``: a numpy vector for the ``xy`` (2, m) and
+        ``xyz`` (3, m) tasks, a ``pinocchio.SE3`` for ``pose`` (its orientation the path's at that
+        sample). Raise :class:`~redbench.errors.MethodFailure`
         when no configuration can be given: the cell is stored as ``failed`` with the message."""

@@ -59,7 +59,7 @@ def _step_times(problem, stepper, samples) -> list[int]:
     stepper.reset(problem, np.array(problem.q0, float))
     times = []
     for k in range(1, len(samples)):
-        target = problem.target(samples.points[k])
+        target = problem.sample_target(samples, k)
         dt = float(samples.times[k] - samples.times[k - 1])
         start = time.perf_counter_ns()
         stepper.step(target, float(samples.times[k]), dt)
@@ -71,7 +71,7 @@ def _floor_trajectory(problem, floor, samples) -> np.ndarray:
     floor.reset(problem, np.array(problem.q0, float))
     qs = [np.array(problem.q0, float)]
     for k in range(1, len(samples)):
-        qs.append(np.array(floor.step(problem.target(samples.points[k]), float(samples.times[k]),
+        qs.append(np.array(floor.step(problem.sample_target(samples, k), float(samples.times[k]),
                                       float(samples.times[k] - samples.times[k - 1])), float))
     return np.array(qs)
 

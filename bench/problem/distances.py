@@ -92,16 +92,21 @@ class DistanceEvaluator:
         self._update(q)
         return self._raw.copy()
 
-    def measure(self, q: np.ndarray, frame: int, out_point: np.ndarray) -> tuple[float, float, int]:
+    def measure(self, q: np.ndarray, frame: int, out_point: np.ndarray,
+                out_rotation: np.ndarray | None = None) -> tuple[float, float, int]:
         """One distance pass at q for the harness: ``(d_min, clearance, contacts)`` (m, m, pairs at
-        d ≤ 0), and the world position of ``frame`` into ``out_point`` (m).
+        d ≤ 0), the world position of ``frame`` into ``out_point`` (m) and, if given, its world
+        orientation into ``out_rotation`` (3×3).
 
         ``computeDistances`` returns the closest pair; where every pair enters d_min with the same
         offset and that pair is clear, d_min, clearance and contacts follow from it alone, and the
         other results are not read (reading one through Python costs more than coal computing it)."""
         closest = pin.computeDistances(self.dm.model, self.data, self.dm.geometry, self.geom_data, q)
         self._q = None  # the cached state is no longer that of a known q
-        out_point[:] = pin.updateFramePlacement(self.dm.model, self.data, frame).translation
+        placement = pin.updateFramePlacement(self.dm.model, self.data, frame)
+        out_point[:] = placement.translation
+        if out_rotation is not None:
+            out_rotation[:] = placement.rotation
         if self._uniform_criterion:
             clearance = self.geom_data.distanceResults[closest].min_distance
             if clearance > 0.0:

@@ -9,6 +9,11 @@ A path starts at the task point at q0. Segments (lengths in m, angles in rad):
 
 ``point(s)`` is the point at arc length s; the path is walked at uniform speed
 ``v = L / T`` over its duration T, so the sample at time t is ``point(v t)``.
+
+Orientation (``pose`` tasks): the path starts at the task frame's orientation at q0, ``R_0``; a
+segment may turn it by ``angle`` (rad) about a world ``axis`` (unit), spread uniformly over its
+length: within segment i at arc length σ of its L_i, ``R = exp3(axis_i · angle_i · σ / L_i) R_i``,
+``R_{i+1} = exp3(axis_i · angle_i) R_i`` (a rotation about a fixed world axis at constant rate).
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 
 @dataclass(frozen=True)
@@ -67,11 +73,28 @@ Segment = Line | Arc
 
 
 @dataclass(frozen=True)
+class Turn:
+    """The orientation change over one segment: ``angle`` (rad) about the world unit ``axis``."""
+
+    axis: np.ndarray
+    angle: float
+
+    def rotation(self, fraction: float) -> np.ndarray:
+        """``exp3(axis · angle · fraction)``, a 3×3 rotation matrix."""
+        return pin.exp3(self.axis * (self.angle * fraction))
+
+
+NO_TURN = Turn(np.array([0.0, 0.0, 1.0]), 0.0)
+
+
+@dataclass(frozen=True)
 class PathSamples:
-    """Path samples: ``times`` (s, shape N) and ``points`` (m, shape N×3)."""
+    """Path samples: ``times`` (s, shape N), ``points`` (m, shape N×3) and, for paths with an
+    orientation, ``rotations`` (N×3×3; None for position paths)."""
 
     times: np.ndarray
     points: np.ndarray
+    rotations: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.times)
@@ -84,11 +107,14 @@ class PathSamples:
 
 @dataclass(frozen=True)
 class Path:
-    """A polyline of segments walked at uniform speed over ``duration`` seconds."""
+    """A polyline of segments walked at uniform speed over ``duration`` seconds; with a
+    ``start_rotation`` it carries an orientation too, turned per segment by ``turns``."""
 
     segments: tuple[Segment, ...]
     duration: float
     parts: int
+    start_rotation: np.ndarray | None = None
+    turns: tuple[Turn, ...] = ()
 
     @property
     def length(self) -> float:
@@ -113,13 +139,32 @@ class Path:
 
     def point_at_time(self, t: float) -> np.ndarray:
         """Point at time t (s): uniform speed ``L/T`` along the path."""
-        return self.point_at_length(self.length * min(max(t / self.duration, 0.0), 1.0))
+        return self.point_at_length(self._length_at(t))
+
+    def _length_at(self, t: float) -> float:
+        return self.length * min(max(t / self.duration, 0.0), 1.0)
+
+    def rotation_at_length(self, s: float) -> np.ndarray:
+        """Orientation (3×3) at arc length s (m); see the module docstring. Requires ``start_rotation``."""
+        rotation = np.array(self.start_rotation, dtype=float)
+        s = min(max(s, 0.0), self.length)
+        for seg, turn in zip(self.segments, self.turns or (NO_TURN,) * len(self.segments)):
+            if s >= seg.length and seg is not self.segments[-1]:
+                rotation = turn.rotation(1.0) @ rotation
+                s -= seg.length
+                continue
+            fraction = min(s / seg.length, 1.0) if seg.length else 1.0
+            return turn.rotation(fraction) @ rotation
+        return rotation
 
     def samples(self, parts: int | None = None) -> PathSamples:
         """``parts + 1`` samples at times ``i·T/parts`` (the scene's own parts by default)."""
         parts = self.parts if parts is None else parts
         times = np.linspace(0.0, self.duration, parts + 1)
-        return PathSamples(times, np.array([self.point_at_time(t) for t in times]))
+        points = np.array([self.point_at_time(t) for t in times])
+        if self.start_rotation is None:
+            return PathSamples(times, points)
+        return PathSamples(times, points, np.array([self.rotation_at_length(self._length_at(t)) for t in times]))
 
     def resampled(self, period: float) -> PathSamples:
         """Samples at a method's own sampling period (s): ``round(T/period)`` parts."""

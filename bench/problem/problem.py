@@ -20,7 +20,7 @@ from redbench.errors import InfeasibleProblemError, SceneFileError, UnknownNameE
 from redbench.problem.criterion import Criterion
 from redbench.problem.distances import DistanceEvaluator, DistanceModel
 from redbench.problem.obstacles import build_scene_geometry
-from redbench.problem.path import Arc, Line, Path, PathSamples
+from redbench.problem.path import Arc, Line, Path, PathSamples, Turn
 from redbench.problem.scene import SceneSpec, read_scene
 from redbench.robots import Robot, load_robot
 
@@ -61,14 +61,21 @@ class Problem:
         """Path samples at ``period`` (s), or the scene's own samples for None."""
         return self.samples if period is None else self.path.resampled(period)
 
-    def target(self, point: np.ndarray):
+    def target(self, point: np.ndarray, rotation: np.ndarray | None = None):
         """The task target for a path point (m): its task-space coordinates, or for the
-        ``pose`` task a ``pin.SE3`` with the orientation held at q0's."""
+        ``pose`` task a ``pin.SE3`` with the path's ``rotation`` at that point (3×3; None: q0's
+        orientation, the path's start)."""
         if self.task_space == "xy":
             return np.asarray(point[:2], float)
         if self.task_space == "xyz":
             return np.asarray(point, float)
-        return pin.SE3(self.start_orientation, np.asarray(point, float))
+        return pin.SE3(self.start_orientation if rotation is None else np.asarray(rotation, float),
+                       np.asarray(point, float))
+
+    def sample_target(self, samples: PathSamples, k: int):
+        """The task target of sample k: ``target(points[k], rotations[k])``."""
+        rotation = None if samples.rotations is None else samples.rotations[k]
+        return self.target(samples.points[k], rotation)
 
     def method_defaults(self, method: str) -> dict:
         return dict(self.scene.method_defaults.get(method, {}))
@@ -86,7 +93,8 @@ class Problem:
                        start_orientation=self.start_orientation.copy())
 
 
-def _build_path(scene: SceneSpec, start: np.ndarray) -> Path:
+def _build_path(scene: SceneSpec, start: np.ndarray, start_rotation: np.ndarray) -> Path:
+    """The scene's segments from the task point at q0; pose tasks carry the orientation from q0's."""
     segments = []
     current = start
     for seg in scene.segments:
@@ -96,7 +104,10 @@ def _build_path(scene: SceneSpec, start: np.ndarray) -> Path:
             segment = Arc(current, seg.centre, seg.normal, seg.angle)
         segments.append(segment)
         current = segment.end
-    return Path(tuple(segments), scene.duration, scene.parts)
+    if scene.task_space != "pose":
+        return Path(tuple(segments), scene.duration, scene.parts)
+    turns = tuple(Turn(seg.turn_axis, seg.turn) for seg in scene.segments)
+    return Path(tuple(segments), scene.duration, scene.parts, start_rotation.copy(), turns)
 
 
 def _fmt(values: np.ndarray, scale: float) -> str:
@@ -123,7 +134,7 @@ def load_problem(name_or_path: str | FilePath) -> Problem:
                 f"[{robot.q_lower[i]:.6g}, {robot.q_upper[i]:.6g}]")
 
     placement = robot.frame_placement(q0)
-    path = _build_path(scene, placement.translation.copy())
+    path = _build_path(scene, placement.translation.copy(), placement.rotation.copy())
     _check_reach(scene, robot, path)
 
     geometry, pairs = build_scene_geometry(robot.collision_model, scene.obstacles)
@@ -164,10 +175,15 @@ def _check_reach(scene: SceneSpec, robot: Robot, path: Path) -> None:
     analytic manifold, its θs interval must be non-empty. Robots without one (the Panda)
     are not checked here: a method that cannot reach a sample fails that cell."""
     manifold = robot.manifold(scene.task_space)
+    if manifold is None:
+        return
     fine = path.samples(max(REACH_CHECK_SAMPLES, scene.parts))
-    for t, point in zip(fine.times, fine.points):
-        target = point[:2] if scene.task_space == "xy" else point
-        if manifold is not None and manifold.feasible_interval(target) is None:
+    for k, (t, point) in enumerate(zip(fine.times, fine.points)):
+        if scene.task_space == "pose":
+            target = pin.SE3(fine.rotations[k], point)
+        else:
+            target = point[:2] if scene.task_space == "xy" else point
+        if manifold.feasible_interval(target) is None:
             raise InfeasibleProblemError(
                 f"{scene.path}: the path leaves the reach of robot {robot.name!r} at t = {t:.4g} s, "
                 f"point {_fmt(point, scene.scale)} {scene.unit}: no feasible self-motion interval")

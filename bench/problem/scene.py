@@ -7,7 +7,8 @@ A scene file gives, in its own ``unit`` for lengths (angles always in rad):
   ``centre``, ``radius``, ``length``, ``size``, ``rpy`` as the shape needs, and
   ``criterion`` (bool, default true): whether it enters ``d_min``;
 * ``[path]``: ``duration`` (s), ``parts``, ``[[path.segments]]`` of ``type`` line (``to``)
-  or arc (``centre``, ``angle`` in rad, optional ``normal``);
+  or arc (``centre``, ``angle`` in rad, optional ``normal``); for ``pose`` tasks a segment may
+  also turn the orientation by ``turn`` (rad) about the world axis ``turn_axis`` (default z);
 * ``[criterion]``: ``k_p`` (per unit²), ``lambda`` (unit), ``dmin`` = centre | surface,
   optional ``links``: the robot geometries that enter ``d_min`` (default all);
 * ``[methods.NAME]``: per-method parameter defaults (SI units).
@@ -75,6 +76,8 @@ class SegmentSpec:
     centre: np.ndarray | None = None
     angle: float = 0.0
     normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    turn: float = 0.0
+    turn_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
 
 
 @dataclass(frozen=True)
@@ -134,6 +137,19 @@ def _names(reader: TableReader, name: str) -> tuple[str, ...] | None:
     if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
         raise reader.fail(name, f"expected a non-empty list of names, got {value!r}")
     return tuple(value)
+
+
+def _turn(s: TableReader, task_space: str) -> dict[str, Any]:
+    """A segment's orientation turn (``turn`` rad about the unit ``turn_axis``): pose tasks only."""
+    if not (s.has("turn") or s.has("turn_axis")):
+        return {}
+    if task_space != "pose":
+        raise s.fail("turn" if s.has("turn") else "turn_axis",
+                     f"an orientation turn needs task_space = \"pose\", not {task_space!r}")
+    axis = s.vector("turn_axis", (3,), [0.0, 0.0, 1.0])
+    if np.linalg.norm(axis) == 0:
+        raise s.fail("turn_axis", "must be non-zero")
+    return {"turn": s.angle("turn") if s.has("turn") else 0.0, "turn_axis": axis / np.linalg.norm(axis)}
 
 
 def read_scene(name_or_path: str | Path) -> SceneSpec:
@@ -206,14 +222,15 @@ def read_scene(name_or_path: str | Path) -> SceneSpec:
     for i, table in enumerate(seg_tables):
         s = p.item("segments", i, table)
         kind = s.choice("type", SEGMENT_TYPES)
+        turn = _turn(s, task_space)
         if kind == "line":
-            segments.append(SegmentSpec("line", to=_point3(s.length_vector("to", (2, 3), scale))))
+            segments.append(SegmentSpec("line", to=_point3(s.length_vector("to", (2, 3), scale)), **turn))
         else:
             normal = s.vector("normal", (3,), [0.0, 0.0, 1.0])
             if np.linalg.norm(normal) == 0:
                 raise s.fail("normal", "must be non-zero")
             segments.append(SegmentSpec("arc", centre=_point3(s.length_vector("centre", (2, 3), scale)),
-                                        angle=s.angle("angle"), normal=normal / np.linalg.norm(normal)))
+                                        angle=s.angle("angle"), normal=normal / np.linalg.norm(normal), **turn))
 
     c = top.sub("criterion")
     criterion = CriterionSpec(k_p=c.number("k_p", nonnegative=True, high=MAX_K_P) / scale**2,

@@ -15,6 +15,7 @@ import traceback
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from redbench.errors import MethodFailure, RedbenchError
 from redbench.problem.fingerprint import changed_parts, problem_fingerprint
@@ -63,13 +64,25 @@ def harness_series(problem, trajectory, step_s: np.ndarray) -> Series:
     frame = problem.robot.task_frame_id
     n = len(trajectory.q)
     end = np.empty((n, 3))
+    targets = trajectory.samples.rotations if problem.task_space == "pose" else None
+    rotation = np.empty((3, 3))
+    orientation_error = None if targets is None else np.empty(n)
     d_min, clearance, contacts = np.empty(n), np.empty(n), np.empty(n, dtype=int)
     for i, q in enumerate(trajectory.q):
-        d_min[i], clearance[i], contacts[i] = ev.measure(q, frame, end[i])
+        d_min[i], clearance[i], contacts[i] = ev.measure(q, frame, end[i], None if targets is None else rotation)
+        if targets is not None:
+            orientation_error[i] = rotation_angle(targets[i].T @ rotation)
     crit = problem.criterion
     h = np.where(d_min <= crit.lam, crit.k_p * (d_min - crit.lam) ** 2, 0.0)
     return Series(t=trajectory.samples.times.copy(), q=trajectory.q.copy(), target=trajectory.samples.points.copy(),
-                  end_point=end, d_min=d_min, clearance=clearance, h=h, contacts=contacts, step_s=step_s)
+                  end_point=end, d_min=d_min, clearance=clearance, h=h, contacts=contacts, step_s=step_s,
+                  orientation_error=orientation_error)
+
+
+def rotation_angle(rotation: np.ndarray) -> float:
+    """The angle (rad) of a rotation matrix, ``‖log3(R)‖``: for ``R = R_dᵀ R_fk`` the orientation
+    error between the target and the frame, accurate near 0 (unlike ``arccos((tr R − 1)/2)``)."""
+    return float(np.linalg.norm(pin.log3(rotation)))
 
 
 def _diagnostics(method) -> dict:

@@ -10,14 +10,15 @@ figure: the plain columns cover the revolute joints, the ``*_prismatic`` ones th
 (absent where a robot has none).
 
 Inputs per sample k = 0…N: time t_k (s), joint vector q_k, path point x_k and FK end point
-p_k (m), d_min_k and clearance_k (m), H_k, the number of pairs in contact c_k, and the step
-time s_k (s; s_0 = 0, not a step). The joint velocity uses the method's own period
+p_k (m), d_min_k and clearance_k (m), H_k, the number of pairs in contact c_k, the step
+time s_k (s; s_0 = 0, not a step) and, for ``pose`` tasks, the orientation error
+``ε_k = ‖log3(R_d,kᵀ R_k)‖`` (rad) between the path's and the frame's orientation. The joint velocity uses the method's own period
 ``dt = t_{k+1} − t_k``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -27,7 +28,7 @@ SMOOTHNESS_STEMS = ("velocity_fluctuation", "rms_joint_acceleration", "max_joint
 PER_SAMPLE = ("velocity_fluctuation", "rms_joint_acceleration", "max_joint_step")
 PERIOD_INDEPENDENT = ("velocity_variation", "joint_travel_per_m")
 METRIC_COLUMNS = (
-    "steps", "max_tracking_error_m", "rms_tracking_error_m", "min_clearance_m", "min_dmin_m", "collisions",
+    "steps", "max_tracking_error_m", "rms_tracking_error_m", "max_orientation_error_rad", "min_clearance_m", "min_dmin_m", "collisions",
     *SMOOTHNESS_STEMS, *(f"{stem}_prismatic" for stem in SMOOTHNESS_STEMS),
     "final_H", "timed_runs", "median_step_s", "p90_step_s", "total_s",
 )
@@ -49,6 +50,7 @@ class Series:
     h: np.ndarray
     contacts: np.ndarray
     step_s: np.ndarray
+    orientation_error: np.ndarray | None = None  # rad, pose tasks only
 
 
 def tracking_errors(s: Series) -> np.ndarray:
@@ -113,15 +115,14 @@ def _smoothness(s: Series) -> dict[str, float]:
 
 
 def _joints(s: Series, mask: np.ndarray) -> Series:
-    return Series(t=s.t, q=s.q[:, mask], target=s.target, end_point=s.end_point, d_min=s.d_min,
-                  clearance=s.clearance, h=s.h, contacts=s.contacts, step_s=s.step_s)
+    return replace(s, q=s.q[:, mask])
 
 
 def compute_metrics(s: Series, prismatic: np.ndarray | None = None) -> dict[str, float]:
     """Every metric of ``METRIC_COLUMNS`` from the series (units in the names). ``prismatic`` marks
     the prismatic joints (default none): the smoothness metrics are computed over the revolute joints
     (rad/s, rad/s², rad, rad/m) and, under ``*_prismatic``, over the prismatic ones (m/s, m/s², m,
-    m/m); a robot without one kind has no columns for it."""
+    m/m); a robot without one kind has no columns for it, a position task no orientation error."""
     e = tracking_errors(s)
     steps = s.step_s[1:]
     prismatic = np.zeros(s.q.shape[1], bool) if prismatic is None else np.asarray(prismatic, bool)
@@ -129,6 +130,7 @@ def compute_metrics(s: Series, prismatic: np.ndarray | None = None) -> dict[str,
         "steps": int(len(s.t) - 1),
         "max_tracking_error_m": float(e.max()),
         "rms_tracking_error_m": float(np.sqrt(np.mean(e**2))),
+        **({} if s.orientation_error is None else {"max_orientation_error_rad": float(s.orientation_error.max())}),
         "min_clearance_m": float(s.clearance.min()),
         "min_dmin_m": float(s.d_min.min()),
         "collisions": int(np.count_nonzero(s.contacts > 0)),

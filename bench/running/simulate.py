@@ -51,7 +51,7 @@ def simulate(problem, method: Method) -> Trajectory:
     qs = [q.copy()]
     times = [0.0]
     for k in range(1, len(samples)):
-        target = problem.target(samples.points[k])
+        target = problem.sample_target(samples, k)
         dt = float(samples.times[k] - samples.times[k - 1])
         start = time.perf_counter_ns()
         q = method.step(target, float(samples.times[k]), dt)

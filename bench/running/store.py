@@ -4,7 +4,7 @@ Tables: ``runs`` (one per ``redbench run``: matrix, start time, environment as J
 ``cells`` (one row per finished cell: key, scene, method, the parameters the matrix set, every
 parameter value used, the method's origin, repeat, status, message, metrics as JSON, the run it
 belongs to) and ``cell_series`` (per cell, one little-endian array per column: time, q, target,
-end point, d_min, clearance, H_v, contacts, step time; stores written before kept a row per sample
+end point, d_min, clearance, H_v, contacts, step time, orientation error for pose tasks; stores written before kept a row per sample
 in ``series``, still read). A finished cell is written in one
 transaction, so a killed run loses at most the cells in flight.
 """
@@ -36,12 +36,13 @@ CREATE TABLE IF NOT EXISTS series (
     h REAL, contacts INTEGER, step_s REAL, PRIMARY KEY (key, step));
 CREATE TABLE IF NOT EXISTS cell_series (
     key TEXT PRIMARY KEY, samples INTEGER, joints INTEGER, t BLOB, q BLOB, target BLOB, end_point BLOB,
-    d_min BLOB, clearance BLOB, h BLOB, contacts BLOB, step_s BLOB);
+    d_min BLOB, clearance BLOB, h BLOB, contacts BLOB, step_s BLOB, orientation_error BLOB);
 CREATE TABLE IF NOT EXISTS run_cells (run_id INTEGER, key TEXT, PRIMARY KEY (run_id, key));
 """
 # a cell's series, one little-endian array per column (``cell_series``); ``series`` (a row per sample)
 # is where stores written before kept them, still read
-SERIES_COLUMNS = ("t", "q", "target", "end_point", "d_min", "clearance", "h", "contacts", "step_s")
+SERIES_COLUMNS = ("t", "q", "target", "end_point", "d_min", "clearance", "h", "contacts", "step_s",
+                  "orientation_error")
 STATUSES = ("ok", "failed", "timeout", "skipped", "crashed")
 # columns added after the first stores were written: (name, SQL type), added on open if missing
 ADDED_CELL_COLUMNS = (("resolved_params", "TEXT"), ("method_origin", "TEXT"), ("diagnostics", "TEXT"))
@@ -73,6 +74,11 @@ class Store:
                 if name not in present and not readonly:
                     self.conn.execute(f"ALTER TABLE cells ADD COLUMN {name} {kind}")
             self.columns = present | {name for name, _ in ADDED_CELL_COLUMNS if not readonly}
+            series_present = {row[1] for row in self.conn.execute("PRAGMA table_info(cell_series)")}
+            if series_present and "orientation_error" not in series_present and not readonly:
+                self.conn.execute("ALTER TABLE cell_series ADD COLUMN orientation_error BLOB")
+                series_present.add("orientation_error")
+            self.series_columns = tuple(c if c in series_present else f"NULL AS {c}" for c in SERIES_COLUMNS)
             self.tables = {row[0] for row in self.conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         except sqlite3.DatabaseError as exc:
             raise RedbenchError(f"{self.path} is not a usable redbench store ({exc}); give another folder or move "
@@ -115,9 +121,11 @@ class Store:
                  json.dumps(result.diagnostics, sort_keys=True) if result.diagnostics else None))
             if result.series is not None:
                 s = result.series
-                blobs = [np.ascontiguousarray(getattr(s, c), dtype="<i8" if c == "contacts" else "<f8").tobytes()
+                blobs = [None if getattr(s, c) is None else
+                         np.ascontiguousarray(getattr(s, c), dtype="<i8" if c == "contacts" else "<f8").tobytes()
                          for c in SERIES_COLUMNS]
-                self.conn.execute("INSERT INTO cell_series VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                self.conn.execute(f"INSERT INTO cell_series (key, samples, joints, {', '.join(SERIES_COLUMNS)}) "
+                                  f"VALUES ({', '.join('?' * (3 + len(SERIES_COLUMNS)))})",
                                   (cell.key, len(s.t), s.q.shape[1], *blobs))
 
     def latest_run(self) -> dict | None:
@@ -149,11 +157,11 @@ class Store:
     def series(self, key: str) -> Series | None:
         """A cell's stored series, or None (a cell that did not finish ok has none)."""
         if "cell_series" in self.tables:
-            row = self.conn.execute(f"SELECT samples, joints, {', '.join(SERIES_COLUMNS)} FROM cell_series "
+            row = self.conn.execute(f"SELECT samples, joints, {', '.join(self.series_columns)} FROM cell_series "
                                     "WHERE key = ?", (key,)).fetchone()
             if row is not None:
                 n, joints, *blobs = row
-                columns = {c: np.frombuffer(b, dtype="<i8" if c == "contacts" else "<f8").copy()
+                columns = {c: None if b is None else np.frombuffer(b, dtype="<i8" if c == "contacts" else "<f8").copy()
                            for c, b in zip(SERIES_COLUMNS, blobs)}
                 for c, width in (("q", joints), ("target", 3), ("end_point", 3)):
                     columns[c] = columns[c].reshape(n, width)
