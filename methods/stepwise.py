@@ -25,6 +25,7 @@ from redbench.methods.manifold_numeric import NumericManifold
 INTERVAL_MARGIN = 1e-12
 MAX_HALVINGS = 30
 GRADIENT_EPS = 1e-12  # relative: a self-motion derivative below this is rounding noise
+ON_MANIFOLD_TOL = 1e-8  # rad or m: q0 must be reproduced by its branch of the analytic manifold
 
 
 def _rounding_to_zero(derivative: np.ndarray, scale: np.ndarray) -> np.ndarray:
@@ -61,6 +62,13 @@ class StepwiseSelfMotion(Method):
         self.analytic = analytic if self.p["manifold"] != "numeric" else None
         self.numeric = None if self.analytic else NumericManifold(problem)
         self.branch = self.analytic.branch_of(q0) if self.analytic else None
+        if self.analytic is not None:
+            start = self.analytic.configuration(problem.target(problem.path.start), np.asarray(q0)[self.s],
+                                                self.branch).q
+            if start is None or np.max(np.abs(start - q0)) > ON_MANIFOLD_TOL:
+                raise MethodFailure(f"q0 is not on robot {self.robot.name!r}'s analytic manifold (no branch reproduces "
+                                    "it); use manifold = \"numeric\"")
+        self.search_interval = bool(getattr(self.analytic, "interval_by_search", False))
         self.closed_form_tangent = getattr(self.analytic, "tangent", None) if len(self.s) == 1 else None
         rule = self.p["rule"]
         self.rule = ("eq2" if len(self.s) == 1 else "eq3") if rule == "auto" else rule
@@ -74,10 +82,16 @@ class StepwiseSelfMotion(Method):
 
     def _feasible_theta(self, target, theta_s: np.ndarray, fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """θs moved as little as needed to be feasible: clip into the analytic interval, then
-        halve the step from ``fallback`` (the last feasible θs)."""
+        halve the step from ``fallback`` (the last feasible θs). A manifold whose intervals come from a
+        numerical search (``interval_by_search``: the Panda, the UR5 on its rail) is asked for one only
+        when θs itself is infeasible."""
         theta = np.array(theta_s, dtype=float)
+        if self.search_interval:
+            q = self._on_manifold(target, theta)
+            if q is not None:
+                return theta, q
         if self.analytic is not None and len(self.s) == 1:
-            interval = self.analytic.feasible_interval(target, near=float(fallback[0]))
+            interval = self.analytic.feasible_interval(target, near=float(fallback[0]), branch=self.branch)
             if interval is None:
                 raise MethodFailure("target out of reach: the self-motion manifold is empty")
             theta[0] = min(max(theta[0], interval.low + INTERVAL_MARGIN), interval.high - INTERVAL_MARGIN)

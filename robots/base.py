@@ -67,8 +67,10 @@ class Manifold(Protocol):
     def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int) -> ManifoldPoint:
         """``q = G(target, θs, branch)``, or infeasible."""
 
-    def feasible_interval(self, target: np.ndarray, near: float | None = None) -> Interval | None:
-        """The feasible interval of θs for ``target`` (the one containing ``near``), or None."""
+    def feasible_interval(self, target: np.ndarray, near: float | None = None,
+                          branch: int | None = None) -> Interval | None:
+        """The feasible interval of θs for ``target`` (the one containing ``near``) on ``branch``
+        (None: any branch; a manifold whose reach is the same on every branch may ignore it), or None."""
 
     def branch_of(self, q: np.ndarray) -> int:
         """The branch (arm-configuration sign) that configuration ``q`` lies on."""
@@ -199,6 +201,60 @@ class Robot:
         data = data or self.data
         pin.framesForwardKinematics(self.model, data, q)
         return np.array([data.oMf[self.model.getFrameId(f)].translation for f in self.draw_frames])
+
+
+SEARCH_STEP = 0.05  # rad or m: the stride of an interval search before bisection
+SEARCH_TOL = 1e-10  # rad or m: an interval end found by bisection is this close to the true one
+
+
+def search_interval(feasible, near: float, low: float, high: float, step: float = SEARCH_STEP,
+                    tol: float = SEARCH_TOL) -> Interval | None:
+    """The piece of ``{x ∈ [low, high] : feasible(x)}`` around ``near``, found numerically: strides of
+    ``step`` outwards from ``near`` until infeasible (or a bound), then bisection to ``tol``. If
+    ``near`` is infeasible, the feasible piece nearest to it on a grid of ``step`` is searched from.
+    Pieces narrower than ``step`` between strides are not resolved (see the callers' docstrings)."""
+    near = min(max(near, low), high)
+    if not feasible(near):
+        grid = np.arange(low, high + step, step).clip(low, high)
+        candidates = [x for x in sorted(grid, key=lambda x: abs(x - near)) if feasible(x)]
+        if not candidates:
+            return None
+        near = float(candidates[0])
+
+    def end(direction: float, bound: float) -> float:
+        inside = near
+        while True:
+            trial = inside + direction * step
+            if (trial - bound) * direction >= 0.0:
+                if feasible(bound):
+                    return bound
+                outside = bound
+                break
+            if not feasible(trial):
+                outside = trial
+                break
+            inside = trial
+        while abs(outside - inside) > tol:
+            mid = 0.5 * (inside + outside)
+            inside, outside = (mid, outside) if feasible(mid) else (inside, mid)
+        return inside
+
+    return Interval(end(-1.0, low), end(1.0, high))
+
+
+def jacobian_tangent(model: pin.Model, data: pin.Data, frame_id: int, q: np.ndarray, index: int,
+                     rows: slice = slice(0, 6), cond_max: float = 1e10) -> np.ndarray | None:
+    """``T = dq/dθs`` along a 1-D self-motion manifold at q, θs = ``q[index]``: J's null vector scaled to
+    ``T[index] = 1``, from ``J_o T_o = −J_s`` (``J`` the frame Jacobian, ``LOCAL_WORLD_ALIGNED``, task
+    rows ``rows``; o the other joints). None where J_o is singular (condition number > ``cond_max``)."""
+    J = pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)[rows]
+    others = [i for i in range(model.nv) if i != index]
+    J_o = J[:, others]
+    if np.linalg.cond(J_o) > cond_max:
+        return None
+    tangent = np.ones(model.nv)
+    tangent[others] = -np.linalg.solve(J_o, J[:, index])
+    return tangent
 
 
 def segment_capsule(name: str, model: pin.Model, joint: str, start: np.ndarray, end: np.ndarray,

@@ -66,7 +66,8 @@ class Planar3RManifold:
         theta2 = wrap_angle(os_to_sw - e * angle_wse)
         return ManifoldPoint(np.array([theta1, theta2, theta3]), True)
 
-    def feasible_interval(self, target: np.ndarray, near: float | None = None) -> Interval | None:
+    def feasible_interval(self, target: np.ndarray, near: float | None = None,
+                          branch: int | None = None) -> Interval | None:
         """θ1 interval where ``|l2 − l3| ≤ |SW| ≤ l2 + l3``.
 
         With ``ρ = |OW|``, ``α`` the clockwise angle of W from +y and

@@ -54,7 +54,8 @@ class WindowManifold:
         theta4 = wrap_angle(2 * e * beta - ELBOW_OFFSET)
         return ManifoldPoint(np.array([d2, theta3, theta4]), True)
 
-    def feasible_interval(self, target: np.ndarray, near: float | None = None) -> Interval | None:
+    def feasible_interval(self, target: np.ndarray, near: float | None = None,
+                          branch: int | None = None) -> Interval | None:
         """d2 interval where ``|PW| ≤ 2 l``: ``|W_x − P0_x − d2| ≤ sqrt((2l)² − (W_y − P0_y)²)``,
         intersected with the joint limits of d2."""
         dy = float(target[1]) - SHOULDER_AT_D2_0[1]
