@@ -25,6 +25,8 @@ from redbench.methods.manifold_numeric import NumericManifold
 INTERVAL_MARGIN = 1e-12
 MAX_HALVINGS = 30
 GRADIENT_EPS = 1e-12  # relative: a self-motion derivative below this is rounding noise
+BISECTION_TOL = 1e-10  # rad or m: how close to the feasible set's boundary a clipped θs ends
+SEARCH_START, SEARCH_DOUBLINGS = 1e-6, 40  # rad or m: the probes of nearest_feasible around θs
 ON_MANIFOLD_TOL = 1e-8  # rad or m: q0 must be reproduced by its branch of the analytic manifold
 
 
@@ -36,6 +38,33 @@ def _rounding_to_zero(derivative: np.ndarray, scale: np.ndarray) -> np.ndarray:
     sign of rounding noise into a full step of k·H_v (the paper: "no change where the gradient is
     0")."""
     return np.where(np.abs(derivative) <= GRADIENT_EPS * float(np.max(scale)), 0.0, derivative)
+
+
+def nearest_feasible(feasible, theta: float, fallback: float, low: float, high: float,
+                     tol: float = BISECTION_TOL) -> float | None:
+    """The feasible θs (1-D, within ``[low, high]``) nearest to an infeasible ``theta``: if ``fallback``
+    differs and is feasible, the end of its feasible piece towards theta by bisection between the two;
+    else probes at ``theta ± 1e-6 · 2^i`` until one is feasible, then bisection back towards theta.
+    The result is feasible and within ``tol`` of the feasible set's boundary; None if nothing is."""
+    def bisect(inside: float, outside: float) -> float:
+        while abs(outside - inside) > tol:
+            mid = 0.5 * (inside + outside)
+            inside, outside = (mid, outside) if feasible(mid) else (inside, mid)
+        return inside
+
+    if fallback != theta and feasible(fallback):
+        return bisect(fallback, theta)
+    previous = {-1.0: theta, 1.0: theta}
+    for i in range(SEARCH_DOUBLINGS):
+        h = SEARCH_START * 2.0**i
+        for side in (-1.0, 1.0):
+            x = min(max(theta + side * h, low), high)
+            if x != previous[side] and feasible(x):
+                return bisect(x, previous[side])
+            previous[side] = x
+        if previous[-1.0] == low and previous[1.0] == high:
+            break
+    return None
 
 
 class StepwiseSelfMotion(Method):
@@ -64,7 +93,7 @@ class StepwiseSelfMotion(Method):
         self.branch = self.analytic.branch_of(q0) if self.analytic else None
         if self.analytic is not None:
             start = self.analytic.configuration(problem.target(problem.path.start), np.asarray(q0)[self.s],
-                                                self.branch).q
+                                                self.branch, near=np.asarray(q0)).q
             if start is None or np.max(np.abs(start - q0)) > ON_MANIFOLD_TOL:
                 raise MethodFailure(f"q0 is not on robot {self.robot.name!r}'s analytic manifold (no branch reproduces "
                                     "it); use manifold = \"numeric\"")
@@ -77,19 +106,27 @@ class StepwiseSelfMotion(Method):
     # --- the manifold ------------------------------------------------------------------
     def _on_manifold(self, target, theta_s: np.ndarray):
         if self.analytic is not None:
-            return self.analytic.configuration(target, theta_s, self.branch).q
+            return self.analytic.configuration(target, theta_s, self.branch, near=self.q).q
         return self.numeric.configuration(target, theta_s, self.q).q
 
     def _feasible_theta(self, target, theta_s: np.ndarray, fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """θs moved as little as needed to be feasible: clip into the analytic interval, then
-        halve the step from ``fallback`` (the last feasible θs). A manifold whose intervals come from a
-        numerical search (``interval_by_search``: the Panda, the UR5 on its rail) is asked for one only
-        when θs itself is infeasible."""
+        halve the step from ``fallback`` (the last feasible θs). For r = 1 on a manifold whose feasible
+        set has no closed form (``interval_by_search``: the Panda, the UR5 on its rail; and every numeric
+        manifold) an infeasible θs goes to the end of the feasible piece found by :func:`nearest_feasible`
+        (the interval's end, to 1e-10), the same rule as clipping."""
         theta = np.array(theta_s, dtype=float)
-        if self.search_interval:
+        if len(self.s) == 1 and (self.search_interval or self.analytic is None):
             q = self._on_manifold(target, theta)
             if q is not None:
                 return theta, q
+            low, high = float(self.robot.q_lower[self.s[0]]), float(self.robot.q_upper[self.s[0]])
+            found = nearest_feasible(lambda x: self._on_manifold(target, np.array([x])) is not None,
+                                     float(theta[0]), float(fallback[0]), low, high)
+            if found is None:
+                raise MethodFailure("target out of reach: no feasible configuration on the self-motion manifold")
+            theta = np.array([found])
+            return theta, self._on_manifold(target, theta)
         if self.analytic is not None and len(self.s) == 1:
             interval = self.analytic.feasible_interval(target, near=float(fallback[0]), branch=self.branch)
             if interval is None:

@@ -64,8 +64,10 @@ class Manifold(Protocol):
     self_motion: tuple[int, ...]
     branches: tuple[int, ...]
 
-    def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int) -> ManifoldPoint:
-        """``q = G(target, θs, branch)``, or infeasible."""
+    def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int,
+                      near: np.ndarray | None = None) -> ManifoldPoint:
+        """``q = G(target, θs, branch)``, or infeasible; ``near`` (a configuration) picks among
+        equivalent joint angles (θ + 2πk) where the limits allow several; manifolds without may ignore it."""
 
     def feasible_interval(self, target: np.ndarray, near: float | None = None,
                           branch: int | None = None) -> Interval | None:

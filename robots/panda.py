@@ -38,7 +38,8 @@ class PandaPoseManifold:
         self.lower = np.array(model.lowerPositionLimit)
         self.upper = np.array(model.upperPositionLimit)
 
-    def configuration(self, target: pin.SE3, theta_s: np.ndarray, branch: int) -> ManifoldPoint:
+    def configuration(self, target: pin.SE3, theta_s: np.ndarray, branch: int,
+                      near: np.ndarray | None = None) -> ManifoldPoint:
         q = panda_ik(target.rotation, target.translation, float(np.atleast_1d(theta_s)[0]), branch,
                      self.lower, self.upper)
         return ManifoldPoint(q, q is not None)

@@ -41,7 +41,8 @@ class Planar3RManifold:
     def __init__(self, lengths: tuple[float, float, float] = LINK_LENGTHS_M):
         self.l1, self.l2, self.l3 = lengths
 
-    def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int) -> ManifoldPoint:
+    def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int,
+                      near: np.ndarray | None = None) -> ManifoldPoint:
         xw, yw = float(target[0]), float(target[1])
         theta1 = float(np.atleast_1d(theta_s)[0])
         e = 1 if branch >= 0 else -1

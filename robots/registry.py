@@ -7,13 +7,14 @@ from collections.abc import Callable
 from functools import cache
 
 from redbench.errors import UnknownNameError
-from redbench.robots import panda, planar3r, window
+from redbench.robots import panda, planar3r, ur5_rail, window
 from redbench.robots.base import Robot
 
 _BUILDERS: dict[str, Callable[[], Robot]] = {
     "planar3r": planar3r.build,
     "window-manipulator": window.build,
     "panda": panda.build,
+    "ur5-rail": ur5_rail.build,
 }
 ROBOT_NAMES = tuple(sorted(_BUILDERS))
 

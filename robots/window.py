@@ -40,7 +40,8 @@ class WindowManifold:
         self.length = length
         self.d2_limits = Interval(lower, upper)
 
-    def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int) -> ManifoldPoint:
+    def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int,
+                      near: np.ndarray | None = None) -> ManifoldPoint:
         d2 = float(np.atleast_1d(theta_s)[0])
         e = 1 if branch >= 0 else -1
         dx = float(target[0]) - (SHOULDER_AT_D2_0[0] + d2)

@@ -19,9 +19,9 @@ class _Tracker(Method):
         self.s = problem.robot.self_motion_indices(problem.task_space)[0]
 
     def step(self, target, t, dt):
-        interval = self.manifold.feasible_interval(target, near=float(self.q[self.s]))  # clip θs into reach
-        theta = np.array([interval.clip(float(self.q[self.s])) if interval else self.q[self.s]])
-        point = self.manifold.configuration(target, theta, self.branch)
+        interval = self.manifold.feasible_interval(target, near=float(self.q[self.s]), branch=self.branch)
+        theta = np.array([interval.clip(float(self.q[self.s])) if interval else self.q[self.s]])  # clip θs into reach
+        point = self.manifold.configuration(target, theta, self.branch, near=self.q)
         self.q = point.q if point.feasible else self.q
         return self.offend(self.q.copy())
 

@@ -1,0 +1,83 @@
+"""The UR5's closed-form inverse kinematics (up to eight solutions), in its Denavit–Hartenberg frames.
+
+DH (standard) parameters of the UR5 (m, rad): ``d = (0.089159, 0, 0, 0.10915, 0.09465, 0.0823)``,
+``a = (0, −0.425, −0.39225, 0, 0, 0)``, ``α = (π/2, 0, 0, π/2, −π/2, 0)``; the joint angles are the
+URDF's (ur_description), and ``T_base_link→tool0(q) = Rz(π) · T_DH(q)``.
+
+For a flange pose ``(R, p)`` in the DH base frame (after Hawkins 2013, derived here in vector form):
+
+1. ``p5 = p − d6 z6``; joint 2–4 axes are parallel to ``z1 = (sin θ1, −cos θ1, 0)`` and ``p5 · z1 = d4``:
+   ``θ1 = ψ + asin(d4/ρ)`` or ``ψ + π − asin(d4/ρ)`` (``ρ, ψ`` the polar coordinates of p5 in x-y),
+   infeasible where ``ρ < d4`` (shoulder bit s);
+2. ``u = Rᵀ z1 = (sin θ5 cos θ6, −sin θ5 sin θ6, cos θ5)``: ``θ5 = ±acos(u_z)`` (wrist bit w),
+   ``θ6 = atan2(−u_y / sin θ5, u_x / sin θ5)``; a wrist singularity (``|sin θ5| < 1e-9``) has no solution;
+3. ``T14 = T01⁻¹ T06 T56⁻¹ T45⁻¹ = Rz(θ2 + θ3 + θ4) Rx(π/2)`` shifted by ``d4`` along z, whose x-y
+   origin ``(a2 c2 + a3 c23, a2 s2 + a3 s23)`` is a planar 2R: ``θ3 = ±acos(c3)`` (elbow bit e),
+   ``θ2 = atan2(y, x) − atan2(a3 sin θ3, a2 + a3 cos θ3)``, ``θ4 = θ234 − θ2 − θ3``.
+
+Solution index ``4 s + 2 w + e`` ∈ 0…7; angles in [−π, π] (``math.remainder``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+D = (0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823)
+A = (0.0, -0.425, -0.39225, 0.0, 0.0, 0.0)
+ALPHA = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
+SOLUTIONS = tuple(range(8))
+WRIST_EPS = 1e-9  # |sin θ5| below this: wrist singularity, θ6 undetermined
+
+
+def dh_transform(i: int, theta: float) -> np.ndarray:
+    """``T_{i−1,i} = Rz(θ) Tz(d_i) Tx(a_i) Rx(α_i)`` (4×4) of joint i (0-based)."""
+    c, s = math.cos(theta), math.sin(theta)
+    ca, sa = math.cos(ALPHA[i]), math.sin(ALPHA[i])
+    return np.array([[c, -s * ca, s * sa, A[i] * c], [s, c * ca, -c * sa, A[i] * s], [0.0, sa, ca, D[i]],
+                     [0.0, 0.0, 0.0, 1.0]])
+
+
+def ur5_ik(R: np.ndarray, p: np.ndarray, solution: int) -> tuple[float, ...] | None:
+    """Joint angles (6, rad, in (−π, π]) of solution ``solution`` for the flange pose ``(R, p)`` (DH
+    base frame), or None where it does not exist; see the module docstring. Steps 2–3 in vectors:
+    ``z4 = R (−sin θ6, −cos θ6, 0)``, ``x4 = R (c5 c6, −c5 s6, −s5)``, the frame-3 origin
+    ``p3 = p5 − d5 z4 − d4 z1`` and, in frame 1 (``x1 = (cos θ1, sin θ1, 0)``, ``y1 = z``),
+    ``(x, y) = ((p3 − (0, 0, d1)) · x1, p3_z − d1)`` and ``θ234 = atan2(x4_z, x4 · x1)``."""
+    s_bit, rest = divmod(int(solution), 4)
+    w_bit, e_bit = divmod(rest, 2)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    px, py, pz = p.tolist()
+    d1, d4, d5, d6 = D[0], D[3], D[4], D[5]
+    p5x, p5y, p5z = px - d6 * r02, py - d6 * r12, pz - d6 * r22
+    rho = math.hypot(p5x, p5y)
+    if rho < d4:
+        return None
+    psi = math.atan2(p5y, p5x)
+    alpha = math.asin(d4 / rho)
+    theta1 = psi + alpha if s_bit == 0 else psi + math.pi - alpha
+    c1, s1 = math.cos(theta1), math.sin(theta1)
+    # u = Rᵀ z1, z1 = (s1, −c1, 0)
+    ux, uy, uz = r00 * s1 - r10 * c1, r01 * s1 - r11 * c1, r02 * s1 - r12 * c1
+    theta5 = math.acos(min(1.0, max(-1.0, uz)))
+    if w_bit == 1:
+        theta5 = -theta5
+    s5, c5 = math.sin(theta5), math.cos(theta5)
+    if abs(s5) < WRIST_EPS:
+        return None
+    theta6 = math.atan2(-uy / s5, ux / s5)
+    s6, c6 = math.sin(theta6), math.cos(theta6)
+    z4x, z4y, z4z = -(r00 * s6 + r01 * c6), -(r10 * s6 + r11 * c6), -(r20 * s6 + r21 * c6)
+    a, b, c = c5 * c6, -c5 * s6, -s5
+    x4x, x4y, x4z = r00 * a + r01 * b + r02 * c, r10 * a + r11 * b + r12 * c, r20 * a + r21 * b + r22 * c
+    p3x, p3y, p3z = p5x - d5 * z4x - d4 * s1, p5y - d5 * z4y + d4 * c1, p5z - d5 * z4z
+    x, y = p3x * c1 + p3y * s1, p3z - d1
+    c3 = (x * x + y * y - A[1] ** 2 - A[2] ** 2) / (2 * A[1] * A[2])
+    if abs(c3) > 1.0:
+        return None
+    theta3 = math.acos(c3) if e_bit == 0 else -math.acos(c3)
+    theta2 = math.atan2(y, x) - math.atan2(A[2] * math.sin(theta3), A[1] + A[2] * math.cos(theta3))
+    theta234 = math.atan2(x4z, x4x * c1 + x4y * s1)
+    theta4 = theta234 - theta2 - theta3
+    return tuple(math.remainder(t, 2 * math.pi) for t in (theta1, theta2, theta3, theta4, theta5, theta6))
