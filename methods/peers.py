@@ -98,7 +98,8 @@ class PinkIK(Method):
 
 def _add_kinematic_urdf(plant, robot) -> None:
     """Add the robot's URDF to a Drake plant, kinematics only (visual, collision and mimic elements
-    removed: the distances stay coal's), its root welded to the world and every joint the Pinocchio
+    removed: the distances stay coal's), its root welded to the world (unless the URDF has a ``world``
+    link, which Drake takes as its own world) and every joint the Pinocchio
     model does not have (the Panda's fingers) made fixed."""
     import re
     from pathlib import Path
@@ -111,7 +112,8 @@ def _add_kinematic_urdf(plant, robot) -> None:
         if name not in robot.joint_names:
             text = re.sub(rf'(<joint\s+name="{re.escape(name)}"\s+type=")\w+(")', r"\1fixed\2", text)
     (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
-    plant.WeldFrames(plant.world_frame(), plant.get_body(plant.GetBodyIndices(instance)[0]).body_frame())
+    if not re.search(r'<link\s+name="world"\s*/?>', text):  # a URDF with a world link is attached by its joints
+        plant.WeldFrames(plant.world_frame(), plant.get_body(plant.GetBodyIndices(instance)[0]).body_frame())
 
 
 def _position_index(plant, robot) -> list[int]:

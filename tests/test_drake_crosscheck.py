@@ -1,4 +1,4 @@
-"""Each URDF loaded into Drake's MultibodyPlant gives the task point Pinocchio gives."""
+"""Each URDF loaded into Drake's MultibodyPlant gives the task frame's pose Pinocchio gives."""
 
 import os
 import re
@@ -22,14 +22,15 @@ def drake_plant(urdf: str):
     text = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", text, flags=re.S)
     plant = MultibodyPlant(0.0)
     (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
-    root = plant.get_body(plant.GetBodyIndices(instance)[0])  # the URDF's root link, fixed
-    plant.WeldFrames(plant.world_frame(), root.body_frame())
+    if not re.search(r'<link name="world"\s*/?>', text):  # a URDF with a world link is attached already
+        root = plant.get_body(plant.GetBodyIndices(instance)[0])  # the URDF's root link, fixed
+        plant.WeldFrames(plant.world_frame(), root.body_frame())
     plant.Finalize()
     return plant
 
 
-@pytest.mark.parametrize("name", ["planar3r", "window-manipulator", "panda"])
-def test_drake_and_pinocchio_agree_on_task_point(name):
+@pytest.mark.parametrize("name", ["planar3r", "window-manipulator", "panda", "ur5-rail"])
+def test_drake_and_pinocchio_agree_on_task_frame_pose(name):
     robot = load_robot(name)
     plant = drake_plant(robot.urdf_path)
     context = plant.CreateDefaultContext()
@@ -42,5 +43,8 @@ def test_drake_and_pinocchio_agree_on_task_point(name):
         for joint_name, value in zip(robot.joint_names, q):
             positions[plant.GetJointByName(joint_name).position_start()] = value
         plant.SetPositions(context, positions)
-        p_drake = frame.CalcPoseInWorld(context).translation()
-        np.testing.assert_allclose(robot.task_point(q), p_drake, atol=1e-9)
+        pose = frame.CalcPoseInWorld(context)
+        placement = robot.frame_placement(q)
+        np.testing.assert_allclose(placement.translation, pose.translation(), atol=1e-9)
+        np.testing.assert_allclose(placement.rotation, pose.rotation().matrix(), atol=1e-9)
+

@@ -5,17 +5,19 @@ from __future__ import annotations
 from matplotlib.patches import Circle, Rectangle
 
 
-def draw_obstacles(ax, obstacles, scale: float, names: bool = False) -> None:
-    """Planar obstacles in the file's unit (``scale`` m per unit): circles and spheres as
-    discs, boxes as rectangles, points as crosses."""
+def draw_obstacles(ax, obstacles, scale: float, names: bool = False, axes: tuple[int, int] = (0, 1)) -> None:
+    """Obstacles in the file's unit (``scale`` m per unit), projected on the world ``axes`` (0 = x,
+    1 = y, 2 = z; default the x-y plane): circles and spheres as discs, boxes as rectangles (their
+    axis-aligned extent; a turned box is drawn unturned), points as crosses."""
+    i, j = axes
     for o in obstacles:
         c = o.centre / scale
         if o.shape in ("circle", "sphere", "cylinder"):
-            ax.add_patch(Circle(c[:2], o.radius / scale, color="tab:red", alpha=0.4))
+            ax.add_patch(Circle((c[i], c[j]), o.radius / scale, color="tab:red", alpha=0.4))
         elif o.shape == "box":
-            w, h = o.size[0] / scale, o.size[1] / scale
-            ax.add_patch(Rectangle((c[0] - w / 2, c[1] - h / 2), w, h, color="tab:gray", alpha=0.5))
+            w, h = o.size[i] / scale, o.size[j] / scale
+            ax.add_patch(Rectangle((c[i] - w / 2, c[j] - h / 2), w, h, color="tab:gray", alpha=0.3))
         else:
-            ax.plot(c[0], c[1], "kx")
+            ax.plot(c[i], c[j], "kx")
         if names:
-            ax.annotate(o.name, c[:2])
+            ax.annotate(o.name, (c[i], c[j]))

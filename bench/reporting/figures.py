@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from redbench.errors import RedbenchError  # noqa: E402
 from redbench.problem.problem import load_problem  # noqa: E402
 from redbench.reporting.drawing import draw_obstacles  # noqa: E402
 from redbench.reporting.results_view import ResultsView  # noqa: E402
@@ -54,6 +55,46 @@ def configurations(view: ResultsView, scene: str, out: Path, title: str) -> Path
     ax.set_ylabel(f"y [{unit}]")
     ax.set_title(title)
     ax.legend(loc="best")
+    return _save(fig, out)
+
+
+def is_spatial(scene: str) -> bool:
+    """True for a built-in or loadable scene whose robot is not planar (False if it cannot be loaded)."""
+    try:
+        return not load_problem(scene).robot.planar
+    except RedbenchError:
+        return False
+
+
+THREE_VIEWS = (("top (x-y)", (0, 1)), ("front (x-z)", (0, 2)), ("side (y-z)", (1, 2)))
+SPATIAL_POSES = 12  # arm poses drawn per spatial scene, evenly spaced over the samples
+
+
+def three_views(view: ResultsView, scene: str, out: Path, title: str) -> Path | None:
+    """A spatial scene in three orthogonal projections: obstacles, the path, and the stepwise arm
+    (the ``draw_frames`` polyline by forward kinematics of the stored q) at evenly spaced samples."""
+    series = _stepwise_series(view, scene)
+    if series is None:
+        return None
+    problem = load_problem(scene)
+    scale, unit = problem.scene.scale, problem.scene.unit
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5))
+    cmap = plt.get_cmap("viridis")
+    n = len(series.q)
+    shown = np.unique(np.linspace(0, n - 1, SPATIAL_POSES).round().astype(int))
+    names = "xyz"
+    for ax, (label, (i, j)) in zip(axes, THREE_VIEWS):
+        draw_obstacles(ax, problem.scene.obstacles, scale, axes=(i, j))
+        for k in shown:
+            pts = problem.robot.draw_points(series.q[k]) / scale
+            ax.plot(pts[:, i], pts[:, j], "-o", color=cmap(k / max(1, n - 1)), lw=1.2, ms=2)
+        ax.plot(series.target[:, i] / scale, series.target[:, j] / scale, "k--", lw=1, label="path")
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{names[i]} [{unit}]")
+        ax.set_ylabel(f"{names[j]} [{unit}]")
+        ax.set_title(label)
+    axes[0].legend(loc="best")
+    fig.suptitle(title)
     return _save(fig, out)
 
 

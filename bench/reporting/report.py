@@ -21,6 +21,7 @@ from redbench.reporting.sgm import normalised_sgm
 SCENE_COLUMNS = (
     ("max_tracking_error_m", "max error [mm]", 1e3, True),
     ("rms_tracking_error_m", "RMS error [mm]", 1e3, True),
+    ("max_orientation_error_rad", "max orientation error [mrad]", 1e3, True),
     ("min_clearance_m", "min clearance [mm]", 1e3, False),
     ("collisions", "collisions [samples]", 1, True),
     ("velocity_fluctuation", "velocity fluctuation* [rad/s]", 1, True),
@@ -53,7 +54,8 @@ def fmt(x: float) -> str:
 
 def scene_table(cells: pd.DataFrame, scene: str) -> Table:
     """Methods × metrics (median over repeats of ok cells), the best value of each column bold; a
-    column no cell of the scene has (prismatic metrics on an all-revolute robot) is left out."""
+    column no cell of the scene has (prismatic metrics on an all-revolute robot, the orientation error
+    of a position task) is left out."""
     group = cells[cells.scene == scene]
     columns = [c for c in SCENE_COLUMNS if c[0] in group and group[c[0]].notna().any()]
     rows, values = [], []
@@ -214,6 +216,11 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             (lambda p: figures.step_times(view, "paper-timing", p), "step_times_timing.png",
              "Per-step time by method, 200 parts (paper §5)"),
         ]
+        for scene in sorted(cells.scene.unique()):
+            if figures.is_spatial(scene):
+                plan.append((lambda p, scene=scene: figures.three_views(
+                    view, scene, p, f"{scene}, stepwise: the arm at {figures.SPATIAL_POSES} samples"),
+                    f"three_views_{scene}.png", f"{scene}: obstacles, path and the stepwise arm in three views"))
         for draw, name, caption in plan:
             path = draw(figdir / name)
             if path is not None:
