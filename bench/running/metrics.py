@@ -12,8 +12,8 @@ figure: the plain columns cover the revolute joints, the ``*_prismatic`` ones th
 Inputs per sample k = 0…N: time t_k (s), joint vector q_k, path point x_k and FK end point
 p_k (m), d_min_k and clearance_k (m), H_k, the number of pairs in contact c_k, the step
 time s_k (s; s_0 = 0, not a step) and, for ``pose`` tasks, the orientation error
-``ε_k = ‖log3(R_d,kᵀ R_k)‖`` (rad) between the path's and the frame's orientation. The joint velocity uses the method's own period
-``dt = t_{k+1} − t_k``.
+``ε_k = ‖log3(R_d,kᵀ R_k)‖`` (rad) between the path's and the frame's orientation. The joint
+velocity uses the method's own period ``dt = t_{k+1} − t_k``.
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ SMOOTHNESS_STEMS = ("velocity_fluctuation", "rms_joint_acceleration", "max_joint
 PER_SAMPLE = ("velocity_fluctuation", "rms_joint_acceleration", "max_joint_step")
 PERIOD_INDEPENDENT = ("velocity_variation", "joint_travel_per_m")
 METRIC_COLUMNS = (
-    "steps", "max_tracking_error_m", "rms_tracking_error_m", "max_orientation_error_rad", "min_clearance_m", "min_dmin_m", "collisions",
+    "steps", "max_tracking_error_m", "rms_tracking_error_m", "max_orientation_error_rad", "min_clearance_m",
+    "min_dmin_m", "collisions",
     *SMOOTHNESS_STEMS, *(f"{stem}_prismatic" for stem in SMOOTHNESS_STEMS),
     "final_H", "timed_runs", "median_step_s", "p90_step_s", "total_s",
 )

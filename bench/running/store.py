@@ -4,8 +4,8 @@ Tables: ``runs`` (one per ``redbench run``: matrix, start time, environment as J
 ``cells`` (one row per finished cell: key, scene, method, the parameters the matrix set, every
 parameter value used, the method's origin, repeat, status, message, metrics as JSON, the run it
 belongs to) and ``cell_series`` (per cell, one little-endian array per column: time, q, target,
-end point, d_min, clearance, H_v, contacts, step time, orientation error for pose tasks; stores written before kept a row per sample
-in ``series``, still read). A finished cell is written in one
+end point, d_min, clearance, H_v, contacts, step time, orientation error for pose tasks; stores
+written before kept a row per sample in ``series``, still read). A finished cell is written in one
 transaction, so a killed run loses at most the cells in flight.
 """
 
