@@ -171,7 +171,7 @@ class StepwiseSelfMotion(Method):
         self.q = q
         # 2) self-motion: move θs along the manifold to lower H_v
         h, grad_h = criterion_gradient(self.problem, self.evaluator, q)
-        dh = self.self_motion_derivative(q, grad_h)
+        dh = self.self_motion_derivative(q, grad_h) if h > 0.0 else np.zeros(len(self.s))
         norm = np.linalg.norm(dh)
         if h > 0.0 and norm > 0.0:
             direction = dh / norm if self.rule == "eq2" else np.sign(dh)

@@ -70,7 +70,7 @@ def criterion_gradient(problem, evaluator, q: np.ndarray) -> tuple[float, np.nda
     """``(H_v, ∇H_v)`` at q: Eq. 5, ``H_v = k_p (d_min − λ)²`` where ``d_min ≤ λ`` (else 0) and
     ``∇H_v = 2 k_p (d_min − λ) ∂d_min/∂q`` with the closest criterion pair's gradient (per rad or
     m). ``evaluator`` is the method's own ``problem.distances()``."""
-    d, grad_d = evaluator.d_min_and_gradient(q)
+    d, grad_d = evaluator.d_min_and_gradient(q, cutoff=problem.criterion.lam)  # ∇H_v = 0 above λ
     return problem.criterion.value(d), problem.criterion.gradient(d, grad_d)
 
 

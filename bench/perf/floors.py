@@ -21,6 +21,8 @@ import numpy as np
 import pinocchio as pin
 import qpsolvers
 
+from redbench.method.toolkit import interpolate_target, task_difference, task_error
+
 WORLD = pin.LOCAL_WORLD_ALIGNED
 
 
@@ -29,10 +31,11 @@ class _Lean:
 
     def __init__(self, problem):
         robot, dm = problem.robot, problem.distance_model
+        self.problem = problem
         self.model, self.data = robot.model, robot.model.createData()
         self.geometry, self.geometry_data = dm.geometry, pin.GeometryData(dm.geometry)
         self.frame = robot.task_frame_id
-        self.rows = {"xy": 2, "xyz": 3}[problem.task_space]
+        self.rows = {"xy": 2, "xyz": 3, "pose": 6}[problem.task_space]
         self.q_lower, self.q_upper = robot.q_lower, robot.q_upper
         offsets = dm.pair_offsets if dm.dmin_mode == "centre" else np.zeros(len(dm.pair_offsets))
         self.criterion_offsets = np.where(dm.criterion_mask, offsets, np.inf)
@@ -63,9 +66,17 @@ class _Lean:
         pin.computeJointJacobians(self.model, self.data, q)
         return self.k_p * (d[k] - self.lam) ** 2, 2.0 * self.k_p * (d[k] - self.lam) * self.pair_gradient(q, k)
 
-    def point(self, q: np.ndarray) -> np.ndarray:
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[self.frame].translation[: self.rows]
+    def error(self, target, q: np.ndarray) -> np.ndarray:
+        """The task error at q (``task_error``: for a pose ``[p_d − p; log3(R_d Rᵀ)]``)."""
+        return task_error(self.problem, q, target, self.data)
+
+    def difference(self, a, b) -> np.ndarray:
+        """``b − a`` of two targets (``task_difference``)."""
+        return task_difference(self.problem, a, b)
+
+    def between(self, a, b, alpha: float):
+        """The target a fraction ``alpha`` of the way from a to b (``interpolate_target``)."""
+        return interpolate_target(self.problem, a, b, alpha)
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         return pin.computeFrameJacobian(self.model, self.data, q, self.frame, WORLD)[: self.rows]
@@ -88,14 +99,18 @@ class StepwiseFloor:
         self.q = np.array(q0, float)
 
     def _feasible(self, target, theta: float, fallback: float):
-        interval = self.manifold.feasible_interval(target, near=fallback)
+        if getattr(self.manifold, "interval_by_search", False):  # the interval only where theta is infeasible
+            point = self.manifold.configuration(target, np.array([theta]), self.branch, near=self.q)
+            if point.feasible:
+                return theta, point.q
+        interval = self.manifold.feasible_interval(target, near=fallback, branch=self.branch)
         theta = min(max(theta, interval.low + 1e-12), interval.high - 1e-12)
         for _ in range(30):
-            point = self.manifold.configuration(target, np.array([theta]), self.branch)
+            point = self.manifold.configuration(target, np.array([theta]), self.branch, near=self.q)
             if point.feasible:
                 return theta, point.q
             theta = fallback + 0.5 * (theta - fallback)
-        return fallback, self.manifold.configuration(target, np.array([fallback]), self.branch).q
+        return fallback, self.manifold.configuration(target, np.array([fallback]), self.branch, near=self.q).q
 
     def step(self, target, t, dt):
         theta = float(self.q[self.s])
@@ -129,7 +144,7 @@ class GPMFloor:
         lean, q = self.lean, self.q
         J = lean.jacobian(q)
         J_pinv = np.linalg.solve(J @ J.T, J).T
-        task = J_pinv @ ((target - self.previous) / dt)
+        task = J_pinv @ (lean.difference(self.previous, target) / dt)
         _, grad = lean.criterion(q)
         projected = (np.eye(len(q)) - J_pinv @ J) @ grad
         if self.psi is None:
@@ -140,7 +155,7 @@ class GPMFloor:
         q = np.minimum(np.maximum(q + (task + gain * projected) * dt, lean.q_lower), lean.q_upper)
         if self.tolerance is not None:
             for _ in range(self.max_iterations):
-                error = target - lean.point(q)
+                error = lean.error(target, q)
                 if np.linalg.norm(error) <= self.tolerance:
                     break
                 J = lean.jacobian(q)
@@ -171,7 +186,7 @@ class QPFloor:
         n = max(1, math.ceil(dt / self.substep - 1e-9))
         start = self.previous
         for j in range(1, n + 1):
-            end = target if j == n else start + (j / n) * (target - start)
+            end = target if j == n else self.lean.between(start, target, j / n)
             self._sub_step(self.previous, end, dt / n)
             self.previous = end
         return self.q
@@ -179,7 +194,7 @@ class QPFloor:
     def _sub_step(self, previous, target, dt):
         lean, q = self.lean, self.q
         J = lean.jacobian(q)
-        xdot = (target - previous) / dt + self.feedback * (previous - lean.point(q))
+        xdot = lean.difference(previous, target) / dt + self.feedback * lean.error(previous, q)
         P = J.T @ J + self.eps * np.eye(len(q))
         d = lean.distances(q)
         active = np.flatnonzero(d < self.d_i)
@@ -214,9 +229,7 @@ def floor_for(method) -> object | None:
 
 
 def floor_can_run(floor, problem) -> bool:
-    """Floors cover the position tasks; the stepwise floor needs a 1-D analytic manifold with a tangent."""
-    if problem.task_space not in ("xy", "xyz"):
-        return False
+    """Floors cover every task space; the stepwise floor needs a 1-D analytic manifold with a tangent."""
     if isinstance(floor, StepwiseFloor):
         manifold = problem.robot.manifold(problem.task_space)
         return manifold is not None and hasattr(manifold, "tangent") and len(manifold.self_motion) == 1

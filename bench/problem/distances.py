@@ -172,10 +172,14 @@ class DistanceEvaluator:
         nx, ny, nz = normal
         return normal @ J[:3] + np.array([ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx]) @ J[3:]
 
-    def d_min_and_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray]:
-        """``d_min`` (m) and ``∂d_min/∂q``: the gradient of the closest criterion pair."""
+    def d_min_and_gradient(self, q: np.ndarray, cutoff: float = np.inf) -> tuple[float, np.ndarray]:
+        """``d_min`` (m) and ``∂d_min/∂q``: the gradient of the closest criterion pair; where
+        ``d_min > cutoff`` (m) the gradient is not computed and zeros are returned (a caller that only
+        uses it below a threshold, as Eq. 5 below λ, skips the Jacobians)."""
         crit = self.criterion_distances(q)
         k = int(np.argmin(crit))
+        if crit[k] > cutoff:
+            return float(crit[k]), np.zeros(self.dm.model.nv)
         return float(crit[k]), self.pair_gradient(q, k)
 
     def all_gradients(self, q: np.ndarray) -> np.ndarray:
