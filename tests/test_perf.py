@@ -15,7 +15,8 @@ from redbench.perf.timing import _floor_trajectory, with_spheres
 from redbench.problem.scene import SCENES_DIR
 
 
-@pytest.mark.parametrize("scene", ["paper-s1", "paper-timing", "window", "panda-spheres", "panda-pose", "ur5-rail-window"])
+@pytest.mark.parametrize("scene", ["paper-s1", "paper-timing", "window", "panda-spheres", "panda-pose",
+                                   "ur5-rail-window"])
 @pytest.mark.parametrize("method", ["stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp"])
 def test_each_floor_follows_its_methods_trajectory(scene, method):
     problem = redbench.load_problem(scene)

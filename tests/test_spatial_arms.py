@@ -195,3 +195,35 @@ def test_stepwise_tracks_the_full_pose_exactly_and_stays_clear(scene):
     numeric, numeric_series, _ = _stepwise(scene, manifold="numeric")
     assert np.abs(numeric.q - analytic.q).max() < 1e-8
     assert numeric_series.orientation_error.max() < 1e-8
+
+
+def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
+    """The stepwise cells of the spatial matrix, run afresh, equal results/spatial/cells.csv in every
+    non-timing column; the report judges them (three scenes, all hold) and draws three views of each."""
+    import pandas as pd
+
+    from redbench.reporting.report import build_report
+    from redbench.running.export import export
+    from redbench.running.matrix import load_matrix
+    from redbench.running.metrics import TIMING_COLUMNS
+    from redbench.running.runner import run_matrix
+
+    run_matrix(load_matrix("spatial", only="*/stepwise*"), tmp_path / "out", progress=False)
+    fresh = export(tmp_path / "out", csv=tmp_path / "cells.csv")
+    committed = pd.read_csv("results/spatial/cells.csv")
+    committed = committed[committed.method == "stepwise"].reset_index(drop=True)
+    fresh = pd.read_csv(tmp_path / "cells.csv")
+    assert len(fresh) == len(committed) == 6
+    for column in committed.columns:
+        if column in TIMING_COLUMNS:
+            continue
+        if committed[column].dtype.kind in "fi":
+            np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-6, atol=1e-15, err_msg=column)
+        else:
+            assert list(fresh[column].astype(str)) == list(committed[column].astype(str)), column
+    md, _ = build_report(tmp_path / "out")
+    text = md.read_text()
+    rows = [line for line in text.splitlines() if line.startswith(("| panda-pose", "| panda-shelf", "| ur5-rail"))]
+    assert len(rows) == 3 and all(row.endswith("| holds |") for row in rows)
+    for scene in ("panda-pose", "panda-shelf", "ur5-rail-window"):
+        assert (tmp_path / "out" / "figures" / f"three_views_{scene}.png").stat().st_size > 10_000

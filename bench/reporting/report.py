@@ -12,10 +12,11 @@ import pandas as pd
 
 from redbench.errors import RedbenchError
 from redbench.reporting import figures
-from redbench.reporting.claims import evaluate_claims
+from redbench.reporting.claims import MISSING, evaluate_claims
 from redbench.reporting.document import Document, Figure, Heading, Paragraph, Table
 from redbench.reporting.results_view import ResultsView
 from redbench.reporting.sgm import normalised_sgm
+from redbench.reporting.spatial_checks import spatial_checks
 
 # (column, header, scale to the shown unit, lower is better)
 SCENE_COLUMNS = (
@@ -175,9 +176,22 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
 
         doc.add(Heading("The paper's claims"))
         claims = evaluate_claims(view)
-        doc.add(Table("Claims of Yao, Zhao & Huang (2010), tested on this run",
-                      ["#", "claim", "paper", "measured here", "verdict"],
-                      [[str(c.number), c.statement, c.paper, c.measured, c.verdict] for c in claims]))
+        if all(c.verdict == MISSING for c in claims):
+            doc.add(Paragraph("The paper's claims are judged on the paper's scenes, none of which this run has "
+                              "(the `paper` matrix has them)."))
+        else:
+            doc.add(Table("Claims of Yao, Zhao & Huang (2010), tested on this run",
+                          ["#", "claim", "paper", "measured here", "verdict"],
+                          [[str(c.number), c.statement, c.paper, c.measured, c.verdict] for c in claims]))
+        spatial = [scene for scene in sorted(cells.scene.unique()) if figures.is_spatial(scene)]
+        checks = [c for c in spatial_checks(view, spatial) if c.verdict != MISSING]
+        if checks:
+            doc.add(Heading("Beyond the paper: the stepwise method on spatial arms"))
+            doc.add(Table("The stepwise method with the analytic manifold tracks the full pose exactly (≤ 1e-9 m and "
+                          "rad at every sample, harness FK) and keeps every link clear (coal); the numeric manifold "
+                          "follows the same path (max |Δq| ≤ 1e-8); per-step medians side by side",
+                          ["scene", "analytic manifold", "numeric vs analytic", "step time", "verdict"],
+                          [[c.scene, c.tracking, c.same_path, c.step_times, c.verdict] for c in checks]))
 
         doc.add(Heading("Summary"))
         if not cells.empty:
@@ -216,11 +230,10 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             (lambda p: figures.step_times(view, "paper-timing", p), "step_times_timing.png",
              "Per-step time by method, 200 parts (paper §5)"),
         ]
-        for scene in sorted(cells.scene.unique()):
-            if figures.is_spatial(scene):
-                plan.append((lambda p, scene=scene: figures.three_views(
-                    view, scene, p, f"{scene}, stepwise: the arm at {figures.SPATIAL_POSES} samples"),
-                    f"three_views_{scene}.png", f"{scene}: obstacles, path and the stepwise arm in three views"))
+        for scene in spatial:
+            plan.append((lambda p, scene=scene: figures.three_views(
+                view, scene, p, f"{scene}, stepwise: the arm at {figures.SPATIAL_POSES} samples"),
+                f"three_views_{scene}.png", f"{scene}: obstacles, path and the stepwise arm in three views"))
         for draw, name, caption in plan:
             path = draw(figdir / name)
             if path is not None:

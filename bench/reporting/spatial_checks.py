@@ -1,0 +1,52 @@
+"""Beyond the paper: the stepwise method on the spatial arms' analytic manifolds, checked on stored
+results (the spatial matrix). Per spatial scene with both stepwise cells (analytic, the default, and
+``manifold = "numeric"``):
+
+* exact full-pose tracking: max position error ≤ 1e-9 m and max orientation error ≤ 1e-9 rad at
+  every sample (harness FK), with every link clear (coal: min clearance > 0, no contact);
+* the numeric manifold follows the same path: ``max_k ‖q_k^analytic − q_k^numeric‖_∞ ≤ 1e-8``;
+* the per-step times of both, side by side (median; timing, not judged).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from redbench.reporting.claims import FAILS, HOLDS, MISSING
+from redbench.reporting.results_view import ResultsView
+
+EXACT_POSE = 1e-9  # m and rad
+SAME_PATH = 1e-8  # rad or m
+
+
+@dataclass(frozen=True)
+class SpatialCheck:
+    scene: str
+    tracking: str  # measured figures, analytic manifold
+    same_path: str  # analytic vs numeric
+    step_times: str  # median per-step times, side by side
+    verdict: str
+
+
+def check_scene(view: ResultsView, scene: str) -> SpatialCheck:
+    """The checks of the module docstring on one scene."""
+    analytic = view.ok_cell(scene, "stepwise")
+    numeric = view.ok_cell(scene, "stepwise", manifold="numeric")
+    if analytic is None or numeric is None or analytic.max_orientation_error_rad is None:
+        return SpatialCheck(scene, "stepwise cells (analytic and numeric, pose task) missing", "–", "–", MISSING)
+    exact = (analytic.max_tracking_error_m <= EXACT_POSE and analytic.max_orientation_error_rad <= EXACT_POSE
+             and analytic.min_clearance_m > 0 and analytic.collisions == 0)
+    difference = float(np.max(np.abs(view.series(analytic.key).q - view.series(numeric.key).q)))
+    tracking = (f"max error {analytic.max_tracking_error_m:.2g} m, {analytic.max_orientation_error_rad:.2g} rad; "
+                f"min clearance {analytic.min_clearance_m * 1e3:.1f} mm, {analytic.collisions:.0f} contacts")
+    step_times = (f"analytic {analytic.median_step_s * 1e6:.0f} µs, numeric {numeric.median_step_s * 1e6:.0f} µs "
+                  f"({numeric.median_step_s / analytic.median_step_s:.2f}×)")
+    return SpatialCheck(scene, tracking, f"max |Δq| {difference:.2g}", step_times,
+                        HOLDS if exact and difference <= SAME_PATH else FAILS)
+
+
+def spatial_checks(view: ResultsView, scenes: list[str]) -> list[SpatialCheck]:
+    """:func:`check_scene` for each of ``scenes`` (the spatial scenes of a run)."""
+    return [check_scene(view, scene) for scene in scenes]
