@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from matplotlib.patches import Circle, Rectangle
 
+# the three orthogonal views of a spatial scene: (title, (horizontal axis, vertical axis)), 0 = x, 1 = y, 2 = z
+THREE_VIEWS = (("top (x-y)", (0, 1)), ("front (x-z)", (0, 2)), ("side (y-z)", (1, 2)))
+
 
 def draw_obstacles(ax, obstacles, scale: float, names: bool = False, axes: tuple[int, int] = (0, 1)) -> None:
     """Obstacles in the file's unit (``scale`` m per unit), projected on the world ``axes`` (0 = x,

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 
 from redbench.errors import RedbenchError  # noqa: E402
 from redbench.problem.problem import load_problem  # noqa: E402
-from redbench.reporting.drawing import draw_obstacles  # noqa: E402
+from redbench.reporting.drawing import THREE_VIEWS, draw_obstacles  # noqa: E402
 from redbench.reporting.results_view import ResultsView  # noqa: E402
 from redbench.running.metrics import joint_velocities, tracking_errors  # noqa: E402
 
@@ -66,7 +66,6 @@ def is_spatial(scene: str) -> bool:
         return False
 
 
-THREE_VIEWS = (("top (x-y)", (0, 1)), ("front (x-z)", (0, 2)), ("side (y-z)", (1, 2)))
 SPATIAL_POSES = 12  # arm poses drawn per spatial scene, evenly spaced over the samples
 
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from redbench.problem.problem import Problem
 
 
@@ -55,7 +53,7 @@ def plot_scene(problem: Problem, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from redbench.reporting.drawing import draw_obstacles
+    from redbench.reporting.drawing import THREE_VIEWS, draw_obstacles
 
     s, scale = problem.scene, problem.scene.scale
     robot = problem.robot
@@ -71,20 +69,21 @@ def plot_scene(problem: Problem, out: Path) -> None:
         ax.set_aspect("equal")
         ax.set_xlabel(f"x [{s.unit}]")
         ax.set_ylabel(f"y [{s.unit}]")
-    else:
-        fig = plt.figure(figsize=(7, 6))
-        ax = fig.add_subplot(projection="3d")
-        u, v = np.mgrid[0 : 2 * np.pi : 20j, 0 : np.pi : 10j]
-        for o in s.obstacles:
-            c, r = o.centre / scale, max(o.radius, 1e-3) / scale
-            ax.plot_surface(c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v),
-                            c[2] + r * np.cos(v), color="tab:red", alpha=0.4)
-        ax.plot(path[:, 0], path[:, 1], path[:, 2], "b-", label="path")
-        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "ko-", lw=2, label="robot at q0")
-        ax.set_xlabel(f"x [{s.unit}]")
-        ax.set_ylabel(f"y [{s.unit}]")
-        ax.set_zlabel(f"z [{s.unit}]")
-    ax.set_title(f"{s.name}: robot at q0, obstacles and path")
+    else:  # three orthogonal views, as in the report
+        fig, axes = plt.subplots(1, 3, figsize=(15, 5))
+        names = "xyz"
+        for ax, (label, (i, j)) in zip(axes, THREE_VIEWS):
+            draw_obstacles(ax, s.obstacles, scale, names=True, axes=(i, j))
+            ax.plot(path[:, i], path[:, j], "b-", lw=1, label="path")
+            ax.plot(pts[:, i], pts[:, j], "ko-", lw=2, label="robot at q0")
+            ax.set_aspect("equal")
+            ax.set_xlabel(f"{names[i]} [{s.unit}]")
+            ax.set_ylabel(f"{names[j]} [{s.unit}]")
+            ax.set_title(label)
+        fig.suptitle(f"{s.name}: robot at q0, obstacles and path")
+        ax = axes[0]
+    if robot.planar:
+        ax.set_title(f"{s.name}: robot at q0, obstacles and path")
     ax.legend(loc="best")
     fig.savefig(out, dpi=110, bbox_inches="tight")
     plt.close(fig)
