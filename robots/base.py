@@ -259,6 +259,56 @@ def jacobian_tangent(model: pin.Model, data: pin.Data, frame_id: int, q: np.ndar
     return tangent
 
 
+class SearchedPoseManifold:
+    """Base of a 1-D ``pose`` manifold with a closed-form ``configuration`` (written by the subclass)
+    whose feasible set has no closed form: ``feasible_interval`` by :func:`search_interval`, ``branch_of``
+    by solving every branch at q's own pose, ``tangent`` from the Jacobian (:func:`jacobian_tangent`).
+    Subclasses set ``self_motion`` (one index) and ``branches``."""
+
+    self_motion: tuple[int, ...]
+    branches: tuple[int, ...]
+    interval_by_search = True
+
+    def __init__(self, model: pin.Model, frame_id: int):
+        self.model = model
+        self.frame_id = frame_id
+        self.data = model.createData()
+        self.lower = np.array(model.lowerPositionLimit)
+        self.upper = np.array(model.upperPositionLimit)
+
+    def configuration(self, target: pin.SE3, theta_s: np.ndarray, branch: int,
+                      near: np.ndarray | None = None) -> ManifoldPoint:
+        raise NotImplementedError
+
+    def feasible_interval(self, target: pin.SE3, near: float | None = None,
+                          branch: int | None = None) -> Interval | None:
+        """The piece of θs around ``near`` (default: mid-range) where ``branch`` (None: any) has a solution."""
+        branches = self.branches if branch is None else (branch,)
+        s = self.self_motion[0]
+
+        def feasible(theta: float) -> bool:
+            return any(self.configuration(target, np.array([theta]), b).feasible for b in branches)
+
+        start = 0.5 * (self.lower[s] + self.upper[s]) if near is None else near
+        return search_interval(feasible, start, float(self.lower[s]), float(self.upper[s]))
+
+    def branch_of(self, q: np.ndarray) -> int:
+        """The branch whose solution at q's own pose and θs is nearest to q (it reproduces q to rounding
+        where q is covered)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        pose = self.data.oMf[self.frame_id]
+        s = self.self_motion[0]
+        distances = []
+        for b in self.branches:
+            solution = self.configuration(pose, q[s:s + 1], b, near=q).q
+            distances.append(np.inf if solution is None else float(np.max(np.abs(solution - q))))
+        return self.branches[int(np.argmin(distances))]
+
+    def tangent(self, q: np.ndarray) -> np.ndarray | None:
+        """``dq/dθs`` at q: the null vector of the 6 × n task Jacobian with its θs component 1."""
+        return jacobian_tangent(self.model, self.data, self.frame_id, q, self.self_motion[0])
+
+
 def segment_capsule(name: str, model: pin.Model, joint: str, start: np.ndarray, end: np.ndarray,
                     radius: float = 0.0) -> pin.GeometryObject:
     """A capsule of ``radius`` (m) whose axis is the segment start→end in ``joint``'s frame.

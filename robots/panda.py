@@ -14,13 +14,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from redbench.robots.base import Interval, ManifoldPoint, Robot, jacobian_tangent, search_interval
+from redbench.robots.base import ManifoldPoint, Robot, SearchedPoseManifold
 from redbench.robots.panda_ik import BRANCHES, panda_ik
 
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 
 
-class PandaPoseManifold:
+class PandaPoseManifold(SearchedPoseManifold):
     """``q = G(T, q7, branch)`` for the Panda's ``pose`` task: the analytic IK of ``panda_ik``.
 
     The feasible q7 set of a pose on a branch is found by :func:`search_interval` (strides of
@@ -29,46 +29,12 @@ class PandaPoseManifold:
 
     self_motion = (6,)
     branches = BRANCHES
-    interval_by_search = True
-
-    def __init__(self, model: pin.Model, frame_id: int):
-        self.model = model
-        self.frame_id = frame_id
-        self.data = model.createData()
-        self.lower = np.array(model.lowerPositionLimit)
-        self.upper = np.array(model.upperPositionLimit)
 
     def configuration(self, target: pin.SE3, theta_s: np.ndarray, branch: int,
                       near: np.ndarray | None = None) -> ManifoldPoint:
         q = panda_ik(target.rotation, target.translation, float(np.atleast_1d(theta_s)[0]), branch,
                      self.lower, self.upper)
         return ManifoldPoint(q, q is not None)
-
-    def feasible_interval(self, target: pin.SE3, near: float | None = None,
-                          branch: int | None = None) -> Interval | None:
-        branches = self.branches if branch is None else (branch,)
-
-        def feasible(q7: float) -> bool:
-            return any(panda_ik(target.rotation, target.translation, q7, b, self.lower, self.upper) is not None
-                       for b in branches)
-
-        start = 0.5 * (self.lower[6] + self.upper[6]) if near is None else near
-        return search_interval(feasible, start, float(self.lower[6]), float(self.upper[6]))
-
-    def branch_of(self, q: np.ndarray) -> int:
-        """The branch whose solution at q's own pose and q7 is nearest to q (it reproduces q to
-        rounding where q is covered)."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        pose = self.data.oMf[self.frame_id]
-        distances = []
-        for b in self.branches:
-            solution = panda_ik(pose.rotation, pose.translation, float(q[6]), b, self.lower, self.upper)
-            distances.append(np.inf if solution is None else float(np.max(np.abs(solution - q))))
-        return self.branches[int(np.argmin(distances))]
-
-    def tangent(self, q: np.ndarray) -> np.ndarray | None:
-        """``dq/dq7`` at q: the null vector of the 6×7 task Jacobian with its q7 component 1."""
-        return jacobian_tangent(self.model, self.data, self.frame_id, q, 6)
 
 
 def build() -> Robot:

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from redbench.robots.base import Interval, ManifoldPoint, Robot, jacobian_tangent, search_interval, segment_capsule
+from redbench.robots.base import ManifoldPoint, Robot, SearchedPoseManifold, segment_capsule
 from redbench.robots.ur5_ik import SOLUTIONS, ur5_ik
 
 URDF = Path(__file__).parent / "urdf" / "ur5_rail.urdf"
@@ -41,7 +41,7 @@ CAPSULES = (
 )
 
 
-class RailPoseManifold:
+class RailPoseManifold(SearchedPoseManifold):
     """``q = G(T, x_rail, branch)``: the rail at ``x_rail``, the arm by the UR5's closed-form IK on
     ``branch`` (0…7). Each arm angle is taken as the ``θ + 2πk`` nearest to ``near``'s (the previous
     configuration; without it, the one in [−π, π]), moved by 2π into the joint limits if outside. The
@@ -50,14 +50,9 @@ class RailPoseManifold:
 
     self_motion = (0,)
     branches = SOLUTIONS
-    interval_by_search = True
 
     def __init__(self, model: pin.Model, frame_id: int):
-        self.model = model
-        self.frame_id = frame_id
-        self.data = model.createData()
-        self.lower = np.array(model.lowerPositionLimit)
-        self.upper = np.array(model.upperPositionLimit)
+        super().__init__(model, frame_id)
         self.limits = list(zip(self.lower.tolist(), self.upper.tolist()))
         data = model.createData()
         pin.framesForwardKinematics(model, data, pin.neutral(model))
@@ -91,30 +86,6 @@ class RailPoseManifold:
                 return ManifoldPoint(None, False)
             q.append(angle)
         return ManifoldPoint(np.array(q), True)
-
-    def feasible_interval(self, target: pin.SE3, near: float | None = None,
-                          branch: int | None = None) -> Interval | None:
-        branches = self.branches if branch is None else (branch,)
-
-        def feasible(rail: float) -> bool:
-            return any(self.configuration(target, np.array([rail]), b).feasible for b in branches)
-
-        start = 0.5 * (self.lower[0] + self.upper[0]) if near is None else near
-        return search_interval(feasible, start, float(self.lower[0]), float(self.upper[0]))
-
-    def branch_of(self, q: np.ndarray) -> int:
-        """The branch whose solution at q's pose and rail position is nearest to q (angles modulo 2π)."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        pose = self.data.oMf[self.frame_id]
-        distances = []
-        for b in self.branches:
-            solution = self.configuration(pose, q[:1], b, near=q).q
-            distances.append(np.inf if solution is None else float(np.max(np.abs(solution - q))))
-        return self.branches[int(np.argmin(distances))]
-
-    def tangent(self, q: np.ndarray) -> np.ndarray | None:
-        """``dq/dx_rail`` at q: the null vector of the 6×7 task Jacobian with its rail component 1."""
-        return jacobian_tangent(self.model, self.data, self.frame_id, q, 0)
 
 
 def build() -> Robot:
