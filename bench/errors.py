@@ -52,6 +52,11 @@ class SceneFileError(InputFileError):
     """A scene file that cannot be read, or a key in it that is missing or malformed."""
 
 
+class FamilyFileError(InputFileError):
+    """A scene-family file that cannot be read, a key in it that is missing or malformed, or a family
+    whose draws are mostly rejected."""
+
+
 class MatrixFileError(InputFileError):
     """A matrix file that cannot be read, or a key in it that is missing or malformed."""
 

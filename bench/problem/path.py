@@ -19,6 +19,7 @@ length: within segment i at arc length σ of its L_i, ``R = exp3(axis_i · angle
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -29,7 +30,7 @@ class Line:
     start: np.ndarray
     end: np.ndarray
 
-    @property
+    @cached_property
     def length(self) -> float:
         return float(np.linalg.norm(self.end - self.start))
 
@@ -47,24 +48,30 @@ class Arc:
     normal: np.ndarray
     angle: float
 
-    @property
+    @cached_property
     def radius(self) -> float:
         r = self.start - self.centre
         return float(np.linalg.norm(r - self.normal * (r @ self.normal)))
 
-    @property
+    @cached_property
     def length(self) -> float:
         return abs(self.angle) * self.radius
+
+    @cached_property
+    def _rodrigues_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``r = start − centre``, ``n × r`` and ``n (n·r)``: the constant parts of ``point``."""
+        r = self.start - self.centre
+        n = self.normal
+        return r, np.cross(n, r), n * (n @ r)
 
     def point(self, s: float) -> np.ndarray:
         """Rodrigues rotation of ``start − centre`` about ``normal`` by ``angle·s/L``."""
         phi = self.angle * (s / self.length) if self.length else 0.0
-        r = self.start - self.centre
-        n = self.normal
-        rotated = r * np.cos(phi) + np.cross(n, r) * np.sin(phi) + n * (n @ r) * (1 - np.cos(phi))
+        r, n_cross_r, n_dot = self._rodrigues_terms
+        rotated = r * np.cos(phi) + n_cross_r * np.sin(phi) + n_dot * (1 - np.cos(phi))
         return self.centre + rotated
 
-    @property
+    @cached_property
     def end(self) -> np.ndarray:
         return self.point(self.length)
 
@@ -116,7 +123,7 @@ class Path:
     start_rotation: np.ndarray | None = None
     turns: tuple[Turn, ...] = ()
 
-    @property
+    @cached_property
     def length(self) -> float:
         """Total length (m)."""
         return float(sum(seg.length for seg in self.segments))

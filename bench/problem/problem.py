@@ -115,8 +115,13 @@ def _fmt(values: np.ndarray, scale: float) -> str:
 
 
 def load_problem(name_or_path: str | FilePath) -> Problem:
-    """Load and check a scene (by name such as ``paper-s1`` or by path to a TOML file)."""
-    scene = read_scene(name_or_path)
+    """Load and check a scene (by name such as ``paper-s1``, by path to a TOML file, or ``FAMILY#i``:
+    instance i of a scene family)."""
+    return problem_from_spec(read_scene(name_or_path))
+
+
+def problem_from_spec(scene: SceneSpec) -> Problem:
+    """The checked :class:`Problem` of a validated scene (see the module docstring for the checks)."""
     try:
         robot = load_robot(scene.robot)
     except UnknownNameError as exc:

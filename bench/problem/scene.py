@@ -153,7 +153,15 @@ def _turn(s: TableReader, task_space: str) -> dict[str, Any]:
 
 
 def read_scene(name_or_path: str | Path) -> SceneSpec:
-    """Read and validate a scene file (by name or path) into SI units."""
+    """Read and validate a scene file (by name or path) into SI units; ``FAMILY#i`` (a family name or
+    file, ``#``, an instance number) is instance i of a scene family (:mod:`families`)."""
+    from redbench.problem.families import instance_reference
+
+    reference = instance_reference(name_or_path)
+    if reference is not None:
+        from redbench.problem.families import instance_scene
+
+        return instance_scene(*reference)
     path = resolve_scene_path(name_or_path)
     try:
         if path.stat().st_size > MAX_FILE_BYTES:
@@ -161,6 +169,12 @@ def read_scene(name_or_path: str | Path) -> SceneSpec:
         content = path.read_bytes()
     except OSError as exc:
         raise SceneFileError(path, None, f"cannot be read: {exc.strerror or exc}") from None
+    return parse_scene(content, path)
+
+
+def parse_scene(content: bytes, path: Path, scene_name: str | None = None) -> SceneSpec:
+    """Validate a scene file's ``content`` (TOML bytes) into SI units; ``path`` names it in errors,
+    ``scene_name`` (default: the file's ``name`` key, else its stem) is the scene's name."""
     try:
         raw = tomllib.loads(content.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
@@ -242,7 +256,7 @@ def read_scene(name_or_path: str | Path) -> SceneSpec:
         raise top.fail("methods", "expected tables [methods.NAME]")
     reconstructed = top.get("reconstructed", False)
     return SceneSpec(
-        name=str(top.get("name", path.stem)), path=path, description=str(top.get("description", "")),
+        name=scene_name or str(top.get("name", path.stem)), path=path, description=str(top.get("description", "")),
         robot=robot, unit=unit, task_space=task_space, q0=q0, obstacles=tuple(obstacles),
         duration=duration, parts=parts, segments=tuple(segments), criterion=criterion,
         method_defaults={k: dict(v) for k, v in methods.items()}, reconstructed=bool(reconstructed),

@@ -14,9 +14,11 @@ from redbench.errors import RedbenchError
 from redbench.reporting import figures
 from redbench.reporting.claims import MISSING, evaluate_claims
 from redbench.reporting.document import Document, Figure, Heading, Paragraph, Table
+from redbench.reporting.family_report import family_cells, family_section
 from redbench.reporting.results_view import ResultsView
 from redbench.reporting.sgm import normalised_sgm
 from redbench.reporting.spatial_checks import spatial_checks
+from redbench.running.export import family_of
 
 # (column, header, scale to the shown unit, lower is better)
 SCENE_COLUMNS = (
@@ -43,6 +45,22 @@ SUMMARY_METRICS = (
     ("median_step_s", "median step time", 1e-6),
 )
 FAILURE_PENALTY = 10.0
+MAX_FAILURES_SHOWN = 50
+
+
+def family_summaries(cells: pd.DataFrame) -> dict:
+    """Per family in the run, its draw summary (instances, rejections), recomputed from the family file."""
+    from redbench.errors import RedbenchError
+    from redbench.problem.families import resolve_family_path, summarise
+
+    out = {}
+    for family, group in family_cells(cells).groupby("family"):
+        try:
+            count = 1 + max(int(scene.rsplit("#", 1)[1]) for scene in group.scene)
+            out[family] = summarise(resolve_family_path(family), count)
+        except RedbenchError:  # a family file that has changed or gone: no summary
+            continue
+    return out
 
 
 def fmt(x: float) -> str:
@@ -183,7 +201,8 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             doc.add(Table("Claims of Yao, Zhao & Huang (2010), tested on this run",
                           ["#", "claim", "paper", "measured here", "verdict"],
                           [[str(c.number), c.statement, c.paper, c.measured, c.verdict] for c in claims]))
-        spatial = [scene for scene in sorted(cells.scene.unique()) if figures.is_spatial(scene)]
+        spatial = [scene for scene in sorted(cells.scene.unique())
+                   if family_of(scene) == scene and figures.is_spatial(scene)]
         checks = [c for c in spatial_checks(view, spatial) if c.verdict != MISSING]
         if checks:
             doc.add(Heading("Beyond the paper: the stepwise method on spatial arms"))
@@ -197,21 +216,28 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
         if not cells.empty:
             doc.add(methods_table(view, cells))
             doc.add(summary_table(cells))
-            doc.add(Heading("Per scene"))
-            for scene in sorted(cells.scene.unique()):
-                doc.add(scene_table(cells, scene))
+            singles = [scene for scene in sorted(cells.scene.unique()) if family_of(scene) == scene]
+            if singles:
+                doc.add(Heading("Per scene"))
+                for scene in singles:
+                    doc.add(scene_table(cells, scene))
+        figdir = directory / "figures"
+        figdir.mkdir(exist_ok=True)
+        for block in family_section(cells, figdir, family_summaries(cells)):
+            doc.add(block)
 
         doc.add(Heading("Failures"))
         bad = cells[cells.status != "ok"].sort_values(["scene", "label", "repeat"]) if not cells.empty else cells
         if bad.empty:
             doc.add(Paragraph("Every cell finished ok."))
         else:
-            doc.add(Table("Cells that did not finish ok", ["scene", "method", "repeat", "status", "message"],
-                          [[r.scene, r.label, str(r.repeat), r.status, r.message] for r in bad.itertuples()]))
+            shown = bad.head(MAX_FAILURES_SHOWN)
+            doc.add(Table(f"Cells that did not finish ok ({len(bad)}"
+                          + (f"; the first {MAX_FAILURES_SHOWN} shown, the export has all)" if len(bad) > len(shown)
+                             else ")"), ["scene", "method", "repeat", "status", "message"],
+                          [[r.scene, r.label, str(r.repeat), r.status, r.message] for r in shown.itertuples()]))
 
         doc.add(Heading("Figures"))
-        figdir = directory / "figures"
-        figdir.mkdir(exist_ok=True)
         plan = [
             (lambda p: figures.configurations(view, "paper-s1", p, "paper-s1, stepwise: configurations (Fig. 6)"),
              "fig06_configurations_s1.png", "Configurations at every sample, S1 (paper Fig. 6)"),

@@ -42,11 +42,21 @@ def export(directory: str | Path, csv: str | Path | None = None, parquet: str | 
     return frame
 
 
+def family_of(scene: str) -> str:
+    """The family of a family instance's scene name (``planar3r-near-path#17`` → ``planar3r-near-path``),
+    or the scene name itself."""
+    head, sep, tail = scene.rpartition("#")
+    return head if sep and tail.isdigit() else scene
+
+
 def summary_table(frame: pd.DataFrame) -> str:
-    """A terminal table per scene: median over repeats of the main metrics, failures by status."""
+    """A terminal table per scene (a scene family's instances pooled: medians over them): median over
+    repeats of the main metrics, failures by status."""
     lines = []
-    for scene, group in frame.groupby("scene", sort=True):
-        lines.append(f"\n{scene}")
+    frame = frame.assign(family=frame.scene.map(family_of))
+    for scene, group in frame.groupby("family", sort=True):
+        instances = group.scene.nunique()
+        lines.append(f"\n{scene}" + (f" ({instances} instances, medians over them)" if instances > 1 else ""))
         lines.append(f"  {'method':<34} {'status':<8} {'max err mm':>11} {'min clear mm':>13} {'vel fluct':>10} "
                      f"{'median step us':>15}")
         for (method, params), cells in group.groupby(["method", "params"], sort=True):
@@ -55,8 +65,9 @@ def summary_table(frame: pd.DataFrame) -> str:
             if ok.empty:
                 lines.append(f"  {label[:34]:<34} {cells.status.iloc[0]:<8} {cells.message.iloc[0][:70]}")
                 continue
+            status = "ok" if len(ok) == len(cells) else f"{len(ok)}/{len(cells)}"
             med = ok[list(METRIC_COLUMNS)].median(numeric_only=True)
-            lines.append(f"  {label[:34]:<34} {'ok':<8} {med.max_tracking_error_m * 1e3:>11.3g} "
+            lines.append(f"  {label[:34]:<34} {status:<8} {med.max_tracking_error_m * 1e3:>11.3g} "
                          f"{med.min_clearance_m * 1e3:>13.4g} {med.velocity_fluctuation:>10.3g} "
                          f"{med.median_step_s * 1e6:>15.1f}")
     return "\n".join(lines)

@@ -43,7 +43,9 @@ MAX_CELLS = 100_000  # a matrix expanding to more is refused before it is expand
 MAX_REPEATS = 1_000
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
 _TOP = {"name", "description", "repeats", "timing_repeats", "groups", "filters", "plugins"}
-_GROUP = {"scenes", "methods", "params", "repeats", "timing_repeats"}
+_GROUP = {"scenes", "methods", "params", "repeats", "timing_repeats", "series"}
+_FAMILY_SCENE = re.compile(r"^(?P<family>[^:]+):(?P<count>\d+)$")  # "planar3r-near-path:1000"
+MAX_FAMILY_INSTANCES = 100_000
 
 
 @dataclass(frozen=True)
@@ -60,6 +62,7 @@ class Cell:
     plugins: tuple[str, ...] = ()
     resolved_params: dict[str, Any] = field(default_factory=dict)  # every value used (defaults included)
     method_origin: str = ""  # built-in, an installed distribution, or a file
+    keep_series: bool = True  # store the per-sample series (False: metrics only, a family's later instances)
 
     @property
     def id(self) -> str:
@@ -100,6 +103,40 @@ def cell_key(scene_content: bytes, method: str, params: dict[str, Any], repeat: 
         digest.update(part.encode())
         digest.update(b"\0")
     return digest.hexdigest()[:20]
+
+
+def _instance_number(scene: str) -> int | None:
+    match = re.match(r"^.+#(\d+)$", str(scene))
+    return int(match[1]) if match else None
+
+
+def _expand_families(group: TableReader, scenes: list[str], scene_cache: dict,
+                     instance_paths: dict[str, str]) -> list[str]:
+    """``FAMILY:N`` entries expanded into the names ``FAMILY#0`` … ``FAMILY#N−1``, each instance drawn
+    (and its content and defaults put in ``scene_cache``); a family that rejects most of its draws,
+    or an unknown family, fails naming the group's ``scenes`` key."""
+    from redbench.problem.families import instance_scene, resolve_family_path, summarise
+
+    out = []
+    for scene in scenes:
+        match = _FAMILY_SCENE.match(str(scene))
+        if match is None:
+            out.append(scene)
+            continue
+        count = int(match["count"])
+        if not 1 <= count <= MAX_FAMILY_INSTANCES:
+            raise group.fail("scenes", f"{scene!r}: a family's instance count must be in [1, {MAX_FAMILY_INSTANCES}]")
+        try:
+            family_path = resolve_family_path(match["family"])
+            summarise(family_path, count)
+            for i in range(count):
+                spec = instance_scene(family_path, i)
+                scene_cache[spec.name] = (spec.content, spec.method_defaults)
+                instance_paths[spec.name] = f"{family_path}#{i}"
+                out.append(spec.name)
+        except RedbenchError as exc:
+            raise group.fail("scenes", str(exc)) from None
+    return out
 
 
 def matrix_names() -> list[str]:
@@ -172,7 +209,8 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
     if not groups:
         raise top.fail("groups", "expected at least one [[groups]] table")
     cells: dict[tuple, Cell] = {}
-    scene_cache: dict[Path, tuple[bytes, dict]] = {}
+    scene_cache: dict[Path | str, tuple[bytes, dict]] = {}
+    instance_paths: dict[str, str] = {}  # a family instance's name → "FAMILY_FILE#i", how workers load it
     expanded = 0
     for g, table in enumerate(groups):
         group = top.item("groups", g, table)
@@ -181,6 +219,8 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
         group_repeats = group.integer("repeats", repeats, low=1, high=MAX_REPEATS)
         scene_list = group.strings("scenes")
         scene_list = scene_names() if scene_list == ["*"] else scene_list
+        series_count = group.integer("series", MAX_FAMILY_INSTANCES, low=0, high=MAX_FAMILY_INSTANCES)
+        scene_list = _expand_families(group, scene_list, scene_cache, instance_paths)
         method_list = group.strings("methods")
         method_list = sorted(sources) if method_list == ["*"] else method_list
         for m in method_list:
@@ -197,13 +237,18 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                                    f"{MAX_CELLS}")
         for scene in scene_list:
             try:
-                scene_path = resolve_scene_path(scene if not str(scene).endswith(".toml") else path.parent / scene)
+                if scene in instance_paths:  # a family instance, drawn by _expand_families
+                    scene_path = scene
+                else:
+                    scene_path = resolve_scene_path(scene if not str(scene).endswith(".toml") else path.parent / scene)
                 if scene_path not in scene_cache:
                     spec = read_scene(scene_path)
                     scene_cache[scene_path] = (spec.content, spec.method_defaults)
             except RedbenchError as exc:
                 raise group.fail("scenes", str(exc)) from None
             content, defaults = scene_cache[scene_path]
+            instance = _instance_number(scene) if scene in instance_paths else None
+            keep_series = instance is None or instance < series_count
             for m in method_list:
                 source = sources.get(m)
                 for combo in grids[m]:
@@ -211,8 +256,11 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                     method_version = source.version if source else "unavailable"
                     for r in range(group_repeats):
                         key = cell_key(content, m, resolved, r, version, method_version, group_timing)
-                        cell = Cell(scene_path.stem, str(scene_path), m, combo, r, group_timing, key, plugins, resolved,
-                                    source.origin if source else f"unavailable: {unavailable[m]}")
+                        cell = Cell(scene if instance is not None else scene_path.stem,
+                                    str(scene_path) if instance is None else instance_paths[scene], m, combo, r,
+                                    group_timing, key,
+                                    plugins, resolved, source.origin if source else f"unavailable: {unavailable[m]}",
+                                    keep_series)
                         if any(fnmatch.fnmatch(cell.id, pat) for pat in exclude):
                             continue
                         if only and not fnmatch.fnmatch(cell.id, only) and only not in cell.id:

@@ -119,7 +119,7 @@ class Store:
                  result.message, json.dumps(result.metrics) if result.metrics else None, result.wall_s, time.time(),
                  code_version, canonical_params(cell.resolved_params), cell.method_origin,
                  json.dumps(result.diagnostics, sort_keys=True) if result.diagnostics else None))
-            if result.series is not None:
+            if result.series is not None and cell.keep_series:
                 s = result.series
                 blobs = [None if getattr(s, c) is None else
                          np.ascontiguousarray(getattr(s, c), dtype="<i8" if c == "contacts" else "<f8").tobytes()

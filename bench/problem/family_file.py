@@ -1,0 +1,188 @@
+"""Scene-family files (``robots/families/*.toml``): their schema, as pydantic models.
+
+A family describes distributions from which :mod:`families` draws scene instances; every length is
+in the file's ``unit``, angles in rad, times in s. A range ``[lo, hi]`` is drawn uniformly (an
+integer range uniformly over its integers); a single number is that number. Unknown keys, a
+non-finite number, a range with ``lo > hi`` or a value out of its bounds are errors naming the file
+and the dotted key (:class:`~redbench.errors.FamilyFileError`). ``family_json_schema()`` is the JSON
+Schema of the format, for editors (``robots/families/family.schema.json``).
+
+Pydantic rather than the scene files' hand-written reader: a family is nested distributions
+(ranges, choices, per-joint lists) whose checks are declarative here, and the schema comes free.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from redbench.errors import FamilyFileError
+from redbench.problem.table_reader import MAX_DURATION_S, MAX_FILE_BYTES, MAX_LENGTH_M, MAX_PARTS
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+BOUND = MAX_LENGTH_M * 1000  # in the file's unit (mm at most): every length within ±100 m after conversion
+
+
+def _range(value: float | list[float]) -> tuple[float, float]:
+    return (float(value), float(value)) if not isinstance(value, list) else (float(value[0]), float(value[1]))
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+Range = Annotated[Finite | list[Finite], Field(description="a number, or [lo, hi] drawn uniformly")]
+
+
+def _check_range(value, low: float = -BOUND, high: float = BOUND, name: str = "value"):
+    if isinstance(value, list):
+        if len(value) != 2:
+            raise ValueError(f"a range is [lo, hi], got {len(value)} numbers")
+        if value[0] > value[1]:
+            raise ValueError(f"lo > hi in {value}")
+    lo, hi = _range(value)
+    if lo < low or hi > high:
+        raise ValueError(f"{name} must lie in [{low:g}, {high:g}], got {value}")
+    return value
+
+
+class StartSpec(_Strict):
+    """The path's start and q0: either ``box`` (a start point drawn uniformly in it, q0 from the robot's
+    analytic manifold on ``branch`` with θs uniform over the start's feasible interval) or ``q0`` (q0
+    drawn per joint, the start at its forward kinematics)."""
+
+    box: list[Range] | None = Field(None, description="per world axis (x, y[, z]) a range, file units")
+    branch: int | Literal["random"] = Field("random", description="manifold branch of q0, or random")
+    q0: list[Range] | None = Field(None, description="per joint a range (rad or m), clipped to the limits")
+
+    @model_validator(mode="after")
+    def _one_mode(self):
+        if (self.box is None) == (self.q0 is None):
+            raise ValueError("give exactly one of box (q0 by inverse kinematics) or q0 (joint ranges)")
+        for axis in self.box or []:
+            _check_range(axis)
+        for joint in self.q0 or []:
+            _check_range(joint, -100.0, 100.0, "a joint range")
+        if self.box is not None and len(self.box) not in (2, 3):
+            raise ValueError(f"box has a range per axis (2 or 3), got {len(self.box)}")
+        return self
+
+
+class PathFamily(_Strict):
+    duration: Range = Field(2.0, description="s")
+    parts: int | list[int] = Field(20, description="an integer or [lo, hi]")
+    segments: int | list[int] = Field(1, description="number of segments, an integer or [lo, hi]")
+    kinds: list[Literal["line", "arc"]] = Field(["line", "arc"], min_length=1)
+    line_length: Range = Field(..., description="file units")
+    arc_radius: Range = Field(..., description="file units")
+    arc_angle: Range = Field(..., description="rad, magnitude; the sign is drawn")
+    plane_normal: list[Finite] | None = Field(None, description="arcs in this plane (default: z for planar "
+                                                                    "robots, a random plane otherwise)")
+
+    @field_validator("duration")
+    @classmethod
+    def _duration(cls, v):
+        return _check_range(v, 1e-3, MAX_DURATION_S, "duration")
+
+    @field_validator("parts", "segments")
+    @classmethod
+    def _counts(cls, v, info):
+        return _check_range(v, 1, MAX_PARTS if info.field_name == "parts" else 100, info.field_name)
+
+    @field_validator("line_length", "arc_radius")
+    @classmethod
+    def _lengths(cls, v, info):
+        return _check_range(v, 0.0, BOUND, info.field_name)
+
+    @field_validator("arc_angle")
+    @classmethod
+    def _angle(cls, v):
+        return _check_range(v, 0.0, 6.3, "arc_angle")
+
+
+class ObstacleFamily(_Strict):
+    """Obstacles beside the path: each at a fraction ``at`` of the path's length, moved off it along a
+    direction perpendicular to the path (a side drawn at random) so that its surface is ``gap`` from
+    the path point."""
+
+    count: int | list[int] = 1
+    shape: Literal["circle", "sphere"] = "circle"
+    radius: Range = Field(..., description="file units")
+    at: Range = Field([0.2, 0.8], description="fraction of the path length")
+    gap: Range = Field(..., description="file units, from the path point to the obstacle's surface")
+    margin: Finite = Field(..., gt=0, description="validity: every path point at least this far from every "
+                                                  "obstacle's surface (file units)")
+
+    @field_validator("count")
+    @classmethod
+    def _count(cls, v):
+        return _check_range(v, 1, 100, "count")
+
+    @field_validator("radius", "gap")
+    @classmethod
+    def _positive(cls, v, info):
+        return _check_range(v, 0.0, BOUND, info.field_name)
+
+    @field_validator("at")
+    @classmethod
+    def _fraction(cls, v):
+        return _check_range(v, 0.0, 1.0, "at")
+
+
+class CriterionFamily(_Strict):
+    k_p: Finite = Field(..., ge=0, le=1e12, description="per unit²")
+    lambda_over_radius: Range = Field(..., description="λ = this × the first obstacle's radius")
+    dmin: Literal["centre", "surface"] = "centre"
+
+    @field_validator("lambda_over_radius")
+    @classmethod
+    def _factor(cls, v):
+        return _check_range(v, 1e-3, 1000.0, "lambda_over_radius")
+
+
+class FamilyFile(_Strict):
+    """A scene family: see the module docstring."""
+
+    name: str = Field(..., pattern=r"^[A-Za-z0-9_.-]+$")
+    description: str = ""
+    robot: str
+    task_space: Literal["xy", "xyz", "pose"]
+    unit: Literal["m", "mm", "cm"] = "m"
+    seed: int = Field(..., ge=0, lt=2**63)
+    max_rejected_share: Finite = Field(0.9, gt=0, lt=1, description="a family whose draws are rejected more "
+                                                                     "often than this is an error")
+    start: StartSpec
+    path: PathFamily
+    obstacles: ObstacleFamily
+    criterion: CriterionFamily
+    methods: dict[str, dict[str, Finite | int | str | bool]] = Field(default_factory=dict)
+
+
+def family_json_schema() -> dict:
+    """The JSON Schema of a family file."""
+    return FamilyFile.model_json_schema()
+
+
+def read_family(path: Path) -> tuple[FamilyFile, bytes]:
+    """Read and validate a family file; a bad key raises one :class:`FamilyFileError` naming it."""
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise FamilyFileError(path, None, f"larger than {MAX_FILE_BYTES} bytes")
+        content = path.read_bytes()
+        raw = tomllib.loads(content.decode("utf-8"))
+    except OSError as exc:
+        raise FamilyFileError(path, None, f"cannot be read: {exc.strerror or exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise FamilyFileError(path, None, f"not valid TOML: {exc}") from None
+    try:
+        return FamilyFile.model_validate(raw), content
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        key = ".".join(str(part) for part in error["loc"] if not str(part).startswith(("function-", "list[")))
+        message = error["msg"].removeprefix("Value error, ")
+        if error["type"] == "extra_forbidden":
+            message = "unknown key"
+        raise FamilyFileError(path, key or None, message) from None
