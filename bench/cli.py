@@ -37,12 +37,30 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if args.plot:
         plot_scene(problem, Path(args.plot))
         print(f"plot       {args.plot}")
+    if args.scene_file:
+        Path(args.scene_file).write_bytes(problem.scene.content)
+        print(f"scene file {args.scene_file}")
+    return 0
+
+
+def _cmd_schema(args: argparse.Namespace) -> int:
+    import json
+
+    from redbench.problem.family_file import family_json_schema
+
+    print(json.dumps(family_json_schema(), indent=2))
     return 0
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
     if args.what == "scenes":
         return _cmd_scenes(args)
+    if args.what == "families":
+        from redbench.problem.families import family_names, load_family, resolve_family_path
+
+        for name in family_names():
+            print(f"{name:<22} {load_family(resolve_family_path(name)).description}")
+        return 0
     if args.what == "matrices":
         from redbench.running.matrix import load_matrix, matrix_names
 
@@ -160,13 +178,18 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("scenes", help="list the scenes").set_defaults(func=_cmd_scenes)
     lister = sub.add_parser("list", help="list methods (with parameters) or scenes")
-    lister.add_argument("what", choices=("methods", "scenes", "matrices"))
+    lister.add_argument("what", choices=("methods", "scenes", "matrices", "families"))
     lister.add_argument("--plugin", action="append", metavar="FILE.py", help="also load methods from this file")
     lister.set_defaults(func=_cmd_list)
     show = sub.add_parser("show", help="describe a scene (robot, q0, obstacles, path, d_min)")
-    show.add_argument("scene", help="scene name or path to a scene TOML file")
+    show.add_argument("scene", help="scene name, path to a scene TOML file, or FAMILY#i (instance i of a family)")
     show.add_argument("--plot", metavar="FILE.png", help="draw the robot at q0, the obstacles and the path")
+    show.add_argument("--scene-file", metavar="FILE.toml",
+                      help="write the scene as a plain scene file (for FAMILY#i: the drawn instance)")
     show.set_defaults(func=_cmd_show)
+    schema = sub.add_parser("schema", help="print the JSON Schema of a file format")
+    schema.add_argument("format", choices=("family",))
+    schema.set_defaults(func=_cmd_schema)
     run = sub.add_parser("run", help="run a benchmark matrix into a results store")
     run.add_argument("matrix", help="matrix name (bench/matrices/) or path to a matrix TOML file")
     run.add_argument("--out", metavar="DIR", help="results directory (default results/<matrix name>/)")

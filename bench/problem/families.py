@@ -16,7 +16,9 @@ generator ``numpy.random.default_rng([seed, i, attempt])``:
 4. **criterion**: ``λ = lambda_over_radius ×`` the first obstacle's radius.
 
 A draw is **valid** when ``load_problem``'s checks pass (q0 within the limits, the whole path within
-reach of the analytic manifold, no obstacle overlapping the robot at q0) and every path point (400
+reach of the analytic manifold, no obstacle overlapping the robot at q0), a robot without an analytic
+manifold for the task reaches 200 path points by damped least squares within its limits
+(``numeric_reach``), and every path point (400
 per path) is at least ``obstacles.margin`` from every obstacle's surface. An invalid draw is
 rejected and redrawn (attempt + 1); the rejections are counted per instance, and a family whose
 draws are rejected more than ``max_rejected_share`` of the time is an error.
@@ -257,6 +259,29 @@ def _scene_text(family: FamilyFile, index: int, table: dict) -> str:
     return "\n".join(lines)
 
 
+REACH_TOL_M = 1e-9
+
+
+def numeric_reach(problem, samples: int = 200) -> None:
+    """For a robot without an analytic manifold for the task: every one of ``samples`` path points is
+    reached within the joint limits by damped least squares (positions only: ``xy``/``xyz``) from the
+    previous point's solution, to 1e-9 m; raises :class:`Rejected` naming the first point that is not."""
+    robot, data = problem.robot, problem.robot.model.createData()
+    rows = problem.robot.task_dim(problem.task_space)
+    q = problem.q0.copy()
+    for k, point in enumerate(problem.path.samples(samples).points):
+        target = point[:rows]
+        for _ in range(100):
+            error = target - robot.task_point(q, data)[:rows]
+            if np.linalg.norm(error) <= REACH_TOL_M:
+                break
+            J = robot.task_jacobian(q, problem.task_space, data)
+            q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(rows), error), robot.q_lower,
+                        robot.q_upper)
+        else:
+            raise Rejected(f"path point {k} of {samples} not reached within the joint limits")
+
+
 @cache
 def _family(path: Path, content_digest: str) -> FamilyFile:
     family, _ = read_family(path)
@@ -289,7 +314,9 @@ def _instance(path: Path, content_digest: str, index: int) -> Instance:
             table, _ = _scene_table(family, robot, rng)
             text = _scene_text(family, index, table)
             spec = parse_scene(text.encode(), Path(f"{path}#{index}"), scene_name=f"{family.name}#{index}")
-            problem_from_spec(spec)
+            problem = problem_from_spec(spec)
+            if problem.robot.manifold(problem.task_space) is None:
+                numeric_reach(problem)
         except (Rejected, InfeasibleProblemError) as exc:
             reasons.append(str(exc).split(": ", 1)[-1] if isinstance(exc, InfeasibleProblemError) else str(exc))
             continue

@@ -1,0 +1,173 @@
+"""Scene families: deterministic instances, valid by independent checks, file errors, matrices, and
+the statistics against scipy and hand computations."""
+
+import hashlib
+import json
+import math
+import subprocess
+import sys
+
+import coal
+import numpy as np
+import pandas as pd
+import pinocchio as pin
+import pytest
+
+import redbench
+from redbench.errors import FamilyFileError
+from redbench.problem.families import instance, resolve_family_path, summarise
+from redbench.problem.family_file import family_json_schema
+from redbench.reporting.family_stats import claim_rates, median_interval, paired, sign_test, wilson
+from redbench.running.matrix import load_matrix
+from tests.test_bad_input_cli import one_line_error
+from tests.test_bad_input_cli import redbench as redbench_cli
+
+FAMILIES = ("planar3r-near-path", "panda-clutter")
+
+
+def digests(family: str, count: int) -> list[str]:
+    path = resolve_family_path(family)
+    return [hashlib.sha256(instance(path, i).text.encode()).hexdigest() for i in range(count)]
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_instances_are_the_same_in_a_fresh_process(family):
+    code = ("import hashlib, json; from redbench.problem.families import instance, resolve_family_path; "
+            f"p = resolve_family_path({family!r}); "
+            "print(json.dumps([hashlib.sha256(instance(p, i).text.encode()).hexdigest() for i in range(12)]))")
+    fresh = json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                                      timeout=300).stdout)
+    assert fresh == digests(family, 12)
+    assert len(set(fresh)) == 12  # twelve different scenes
+
+
+def _dls_reaches(robot, q0, points, rows, tol=1e-9):
+    """An independent reach check: damped least squares on Pinocchio's FK and Jacobian, from q0 along the
+    points, within the joint limits."""
+    model, data, frame = robot.model, robot.model.createData(), robot.task_frame_id
+    q = q0.copy()
+    for point in points:
+        for _ in range(200):
+            pin.framesForwardKinematics(model, data, q)
+            error = point[:rows] - data.oMf[frame].translation[:rows]
+            if np.linalg.norm(error) < tol:
+                break
+            J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:rows]
+            q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-8 * np.eye(rows), error), robot.q_lower, robot.q_upper)
+        else:
+            return False
+    return True
+
+
+@pytest.mark.parametrize("family, count", [("planar3r-near-path", 150), ("panda-clutter", 25)])
+def test_every_instance_is_valid_by_independent_checks(family, count):
+    """q0 within the limits and at the path's start (FK); every path point reachable (the 3R: within its
+    disc; the Panda: reached within the limits by damped least squares); every robot–obstacle pair clear
+    at q0 (coal, pair by pair); every path point at least the family's margin from every obstacle's
+    surface (point-to-sphere distance by hand)."""
+    spec_margin = {"planar3r-near-path": 2e-3, "panda-clutter": 0.015}[family]
+    for i in range(count):
+        problem = redbench.load_problem(f"{family}#{i}")
+        robot, rows = problem.robot, problem.robot.task_dim(problem.task_space)
+        assert robot.within_limits(problem.q0)
+        np.testing.assert_allclose(robot.task_point(problem.q0), problem.samples.points[0], atol=1e-12)
+        points = problem.path.samples(60).points
+        if robot.name == "planar3r":  # its workspace is the disc of radius l1 + l2 + l3 = 0.3 m (l1 = l2 = l3)
+            assert np.linalg.norm(points[:, :2], axis=1).max() <= 0.3 + 1e-12
+        else:
+            assert _dls_reaches(robot, problem.q0, points, rows), f"{family}#{i}: path not reachable"
+        geometry = problem.geometry_model
+        placements = pin.GeometryData(geometry)
+        pin.updateGeometryPlacements(robot.model, robot.model.createData(), geometry, placements, problem.q0)
+        for pair in geometry.collisionPairs:
+            a, b = geometry.geometryObjects[pair.first], geometry.geometryObjects[pair.second]
+            result = coal.DistanceResult()
+            pa, pb = placements.oMg[pair.first], placements.oMg[pair.second]
+            coal.distance(a.geometry, coal.Transform3s(pa.rotation, pa.translation),
+                          b.geometry, coal.Transform3s(pb.rotation, pb.translation), coal.DistanceRequest(), result)
+            assert result.min_distance > 0, f"{family}#{i}: {a.name} touches {b.name} at q0"
+        for obstacle in problem.scene.obstacles:
+            gaps = np.linalg.norm(problem.path.samples(400).points - obstacle.centre, axis=1) - obstacle.radius
+            assert gaps.min() >= spec_margin - 1e-12, f"{family}#{i}: path within {gaps.min()} of {obstacle.name}"
+
+
+def test_rejections_are_counted_and_a_family_that_rejects_most_draws_is_an_error(tmp_path):
+    summary = summarise(resolve_family_path("planar3r-near-path"), 100)
+    assert summary.rejected > 0 and 0 < summary.rejected_share < 0.9
+    assert sum(summary.reasons.values()) == summary.rejected
+    text = resolve_family_path("planar3r-near-path").read_text()
+    strict = tmp_path / "strict.toml"
+    strict.write_text(text.replace("seed = 2010", "seed = 2010\nmax_rejected_share = 0.05"))
+    with pytest.raises(FamilyFileError, match="draws rejected"):
+        summarise(strict, 50)
+
+
+@pytest.mark.parametrize("edit, key", [
+    (("radius = [20, 40]", "radius = [40, 20]"), "obstacles.radius"),
+    (("margin = 2 ", "margin = nan "), "obstacles.margin"),
+    (("kinds = [", "colour = 1\nkinds = ["), "path.colour"),
+    (('shape = "circle"', 'shape = "cube"'), "obstacles.shape"),
+])
+def test_a_bad_family_file_is_one_line_naming_the_key(tmp_path, edit, key):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(resolve_family_path("planar3r-near-path").read_text().replace(*edit))
+    with pytest.raises(FamilyFileError) as exc:
+        redbench.load_problem(f"{bad}#0")
+    assert f"key {key!r}" in str(exc.value) and str(bad) in str(exc.value)
+    matrix = tmp_path / "m.toml"
+    matrix.write_text(f'[[groups]]\nscenes = ["{bad}:3"]\nmethods = ["stepwise"]\n')
+    one_line_error(redbench_cli("run", str(matrix), "--out", str(tmp_path / "out")), key, "bad.toml")
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_committed_json_schema_is_the_current_one():
+    committed = json.loads((resolve_family_path("planar3r-near-path").parent / "family.schema.json").read_text())
+    assert committed == family_json_schema()
+
+
+def test_a_matrix_expands_a_family_and_keeps_series_for_the_first_instances(tmp_path):
+    path = tmp_path / "m.toml"
+    path.write_text('[[groups]]\nscenes = ["planar3r-near-path:12"]\nmethods = ["stepwise", "gpm"]\nseries = 5\n')
+    cells = load_matrix(path).cells
+    assert len(cells) == 24 and {c.scene for c in cells} == {f"planar3r-near-path#{i}" for i in range(12)}
+    assert {c.scene for c in cells if c.keep_series} == {f"planar3r-near-path#{i}" for i in range(5)}
+    again = load_matrix(path).cells
+    assert [c.key for c in cells] == [c.key for c in again]
+
+
+def test_wilson_interval_against_the_formula_and_known_values():
+    """8/10 at 95 %: (0.4902, 0.9433) (Wilson 1927; Newcombe 1998 table I); the formula by hand for others."""
+    rate = wilson(8, 10)
+    assert (round(rate.low, 4), round(rate.high, 4)) == (0.4902, 0.9433)
+    z = 1.959963984540054
+    for k, n in ((0, 20), (3, 7), (974, 1000), (50, 50)):
+        p = k / n
+        centre, half = p + z * z / (2 * n), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+        low, high = (centre - half) / (1 + z * z / n), (centre + half) / (1 + z * z / n)
+        got = wilson(k, n)
+        assert got.low == pytest.approx(low, abs=1e-12) and got.high == pytest.approx(high, abs=1e-12)
+
+
+def test_sign_test_and_bootstrap_against_hand_computations():
+    assert sign_test(9, 1) == pytest.approx(2 * 11 / 1024)  # P(X ≤ 1) + P(X ≥ 9), X ~ B(10, 1/2)
+    assert sign_test(5, 5) == pytest.approx(1.0)
+    rng = np.random.default_rng(1)
+    sample = rng.normal(0.3, 1.0, size=400)
+    low, high = median_interval(sample)
+    assert low < np.median(sample) < high and (low, high) == median_interval(sample)  # deterministic
+    assert high - low == pytest.approx(2 * 1.96 * 1.2533 / math.sqrt(400), rel=0.35)  # σ√(π/2)/√n
+
+
+def test_paired_comparison_and_claim_rates_on_a_known_table():
+    rows = []
+    for i in range(10):
+        rows.append({"scene": f"f#{i}", "label": "stepwise", "status": "ok", "min_clearance_m": 0.01 + 0.001 * i,
+                     "max_tracking_error_m": 0.0 if i < 9 else 1e-6, "collisions": 0 if i else 3})
+        rows.append({"scene": f"f#{i}", "label": "gpm", "status": "ok" if i < 9 else "failed",
+                     "min_clearance_m": 0.012, "max_tracking_error_m": 1e-4, "collisions": 0})
+    cells = pd.DataFrame(rows)
+    p = paired(cells, "stepwise", "gpm", "min_clearance_m", higher_is_better=True)
+    assert p.pairs == 9 and (p.wins.k, p.wins.n) == (6, 8)  # i = 3..8 larger, i = 2 a tie, i = 0, 1 smaller
+    assert p.sign_p == pytest.approx(sign_test(6, 2)) and p.median_difference == pytest.approx(0.002)
+    rates = claim_rates(cells)
+    assert (rates["1"].k, rates["1"].n, rates["2"].k) == (9, 10, 9)
