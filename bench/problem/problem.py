@@ -183,12 +183,20 @@ def _check_reach(scene: SceneSpec, robot: Robot, path: Path) -> None:
     if manifold is None:
         return
     fine = path.samples(max(REACH_CHECK_SAMPLES, scene.parts))
+    s = manifold.self_motion[0] if len(manifold.self_motion) == 1 else None
+    hint = float(scene.q0[s]) if s is not None else None
     for k, (t, point) in enumerate(zip(fine.times, fine.points)):
         if scene.task_space == "pose":
             target = pin.SE3(fine.rotations[k], point)
         else:
             target = point[:2] if scene.task_space == "xy" else point
-        if manifold.feasible_interval(target) is None:
+        if hint is not None and any(manifold.configuration(target, np.array([hint]), b).feasible
+                                    for b in manifold.branches):
+            continue  # reachable at the previous sample's θs: no interval needed
+        interval = manifold.feasible_interval(target, near=hint)
+        if interval is not None and s is not None:
+            hint = 0.5 * (interval.low + interval.high)
+        if interval is None:
             raise InfeasibleProblemError(
                 f"{scene.path}: the path leaves the reach of robot {robot.name!r} at t = {t:.4g} s, "
                 f"point {_fmt(point, scene.scale)} {scene.unit}: no feasible self-motion interval")
