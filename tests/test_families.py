@@ -22,7 +22,7 @@ from redbench.running.matrix import load_matrix
 from tests.test_bad_input_cli import one_line_error
 from tests.test_bad_input_cli import redbench as redbench_cli
 
-FAMILIES = ("planar3r-near-path", "panda-clutter")
+FAMILIES = ("planar3r-near-path", "panda-clutter", "window-opening", "panda-pose-clutter", "ur5-rail-clutter")
 
 
 def digests(family: str, count: int) -> list[str]:
@@ -59,13 +59,15 @@ def _dls_reaches(robot, q0, points, rows, tol=1e-9):
     return True
 
 
-@pytest.mark.parametrize("family, count", [("planar3r-near-path", 150), ("panda-clutter", 25)])
+@pytest.mark.parametrize("family, count", [("planar3r-near-path", 150), ("panda-clutter", 25), ("window-opening", 60),
+                                           ("panda-pose-clutter", 8), ("ur5-rail-clutter", 8)])
 def test_every_instance_is_valid_by_independent_checks(family, count):
     """q0 within the limits and at the path's start (FK); every path point reachable (the 3R: within its
     disc; the Panda: reached within the limits by damped least squares); every robot–obstacle pair clear
     at q0 (coal, pair by pair); every path point at least the family's margin from every obstacle's
     surface (point-to-sphere distance by hand)."""
-    spec_margin = {"planar3r-near-path": 2e-3, "panda-clutter": 0.015}[family]
+    spec_margin = {"planar3r-near-path": 2e-3, "panda-clutter": 0.015, "window-opening": 20e-3,
+                   "panda-pose-clutter": 0.02, "ur5-rail-clutter": 0.03}[family]
     for i in range(count):
         problem = redbench.load_problem(f"{family}#{i}")
         robot, rows = problem.robot, problem.robot.task_dim(problem.task_space)
@@ -74,6 +76,17 @@ def test_every_instance_is_valid_by_independent_checks(family, count):
         points = problem.path.samples(60).points
         if robot.name == "planar3r":  # its workspace is the disc of radius l1 + l2 + l3 = 0.3 m (l1 = l2 = l3)
             assert np.linalg.norm(points[:, :2], axis=1).max() <= 0.3 + 1e-12
+        elif problem.task_space == "pose":  # every sample solved by the analytic manifold, FK-checked
+            manifold = robot.manifold("pose")
+            for k in range(0, len(problem.samples), 10):
+                target = problem.sample_target(problem.samples, k)
+                interval = manifold.feasible_interval(target)
+                assert interval is not None, f"{family}#{i}: sample {k} out of reach"
+                q = next(p.q for b in manifold.branches
+                         if (p := manifold.configuration(target, np.array([interval.low]), b)).feasible)
+                placement = robot.frame_placement(q)
+                assert np.linalg.norm(placement.translation - target.translation) < 1e-9
+                assert np.linalg.norm(pin.log3(target.rotation.T @ placement.rotation)) < 1e-9
         else:
             assert _dls_reaches(robot, problem.q0, points, rows), f"{family}#{i}: path not reachable"
         geometry = problem.geometry_model
@@ -86,8 +99,15 @@ def test_every_instance_is_valid_by_independent_checks(family, count):
             coal.distance(a.geometry, coal.Transform3s(pa.rotation, pa.translation),
                           b.geometry, coal.Transform3s(pb.rotation, pb.translation), coal.DistanceRequest(), result)
             assert result.min_distance > 0, f"{family}#{i}: {a.name} touches {b.name} at q0"
+        points = problem.path.samples(400).points
         for obstacle in problem.scene.obstacles:
-            gaps = np.linalg.norm(problem.path.samples(400).points - obstacle.centre, axis=1) - obstacle.radius
+            if obstacle.shape == "point":  # the window's corners: the criterion's points, not obstacles
+                continue
+            if obstacle.shape == "box":  # axis-aligned in the plane: the point-to-rectangle distance
+                outside = np.maximum(np.abs(points[:, :2] - obstacle.centre[:2]) - obstacle.size[:2] / 2, 0.0)
+                gaps = np.linalg.norm(outside, axis=1)
+            else:
+                gaps = np.linalg.norm(points - obstacle.centre, axis=1) - obstacle.radius
             assert gaps.min() >= spec_margin - 1e-12, f"{family}#{i}: path within {gaps.min()} of {obstacle.name}"
 
 

@@ -15,6 +15,10 @@ generator ``numpy.random.default_rng([seed, i, attempt])``:
    its tangent (a drawn side or direction) so that its surface is ``gap`` from the path point;
 4. **criterion**: ``λ = lambda_over_radius ×`` the first obstacle's radius.
 
+The ``window`` layout replaces steps 2–4 by the paper's §4 task with drawn geometry (``WindowFamily``):
+a wall of drawn thickness with an opening of drawn sill and height (boxes above and below it, its four
+corners the criterion's points) and a quarter arc into it then a line down, of drawn sizes.
+
 A draw is **valid** when ``load_problem``'s checks pass (q0 within the limits, the whole path within
 reach of the analytic manifold, no obstacle overlapping the robot at q0), a robot without an analytic
 manifold for the task reaches 200 path points by damped least squares within its limits
@@ -138,13 +142,8 @@ class Rejected(Exception):
     """A draw that is not a valid instance (the reason is the message)."""
 
 
-def _draw_scene(family: FamilyFile, robot, rng: np.random.Generator) -> dict:
-    """One draw of the family as a scene table (file units); raises :class:`Rejected`."""
-    from redbench.problem.scene import UNITS
-
-    scale = UNITS[family.unit]
-    planar = robot.planar
-    # 1. start and q0
+def _draw_q0(family: FamilyFile, robot, rng: np.random.Generator, scale: float) -> np.ndarray:
+    """Step 1 of the module docstring: q0, by the manifold at a drawn start point or per joint."""
     if family.start.box is not None:
         start = np.array([_draw(rng, axis) for axis in family.start.box] + [0.0] * (3 - len(family.start.box)))
         manifold = robot.manifold(family.task_space)
@@ -167,6 +166,17 @@ def _draw_scene(family: FamilyFile, robot, rng: np.random.Generator) -> dict:
             raise FamilyFileError(family.name, "start.q0", f"robot {robot.name!r} has {robot.nq} joints, "
                                   f"start.q0 gives {len(family.start.q0)} ranges")
         q0 = np.clip([_draw(rng, joint) for joint in family.start.q0], robot.q_lower, robot.q_upper)
+    return q0
+
+
+def _draw_scene(family: FamilyFile, robot, rng: np.random.Generator) -> dict:
+    """One draw of the family as a scene table (file units); raises :class:`Rejected`."""
+    from redbench.problem.scene import UNITS
+
+    scale = UNITS[family.unit]
+    planar = robot.planar
+    # 1. start and q0
+    q0 = _draw_q0(family, robot, rng, scale)
     current = robot.task_point(q0) / scale
     # 2. path
     segments, direction = [], _direction(rng, planar)
@@ -194,8 +204,59 @@ def _draw_scene(family: FamilyFile, robot, rng: np.random.Generator) -> dict:
     return {"q0": q0, "segments": segments, "scale": scale}
 
 
+def _box_distance(points: np.ndarray, centre: np.ndarray, size: np.ndarray) -> np.ndarray:
+    """Distance of each point to an axis-aligned box (0 inside), by hand: ‖max(|p − c| − s/2, 0)‖."""
+    return np.linalg.norm(np.maximum(np.abs(points - centre) - size / 2, 0.0), axis=1)
+
+
+def _window_table(family: FamilyFile, robot, rng: np.random.Generator) -> tuple[dict, np.ndarray]:
+    """The window layout (``family_file.WindowFamily``): wall, corner points and the arc-then-line path."""
+    from redbench.problem.path import Arc, Line
+    from redbench.problem.path import Path as TaskPath
+    from redbench.problem.scene import UNITS
+
+    scale = UNITS[family.unit]
+    w = family.window
+    q0 = _draw_q0(family, robot, rng, scale)
+    start = robot.task_point(q0) / scale
+    face, thickness, sill, opening = (_draw(rng, w.face), _draw(rng, w.thickness), _draw(rng, w.sill),
+                                      _draw(rng, w.opening))
+    radius, drop = _draw(rng, w.arc_radius), _draw(rng, w.drop)
+    top, above = sill + opening, 1.0 / scale  # the wall above the opening: 1 m high
+    centre = start - np.array([0.0, radius, 0.0])
+    arc = Arc(start, centre, np.array([0.0, 0.0, 1.0]), -math.pi / 2)
+    line_end = arc.end - np.array([0.0, drop, 0.0])
+    points = TaskPath((arc, Line(arc.end, line_end)), 1.0, 1).samples(PATH_CHECK_SAMPLES).points
+    walls = [("wall-below-window", np.array([face + thickness / 2, sill / 2, 0.0]), np.array([thickness, sill, 10.0])),
+             ("wall-above-window", np.array([face + thickness / 2, top + above / 2, 0.0]),
+              np.array([thickness, above, 10.0]))]
+    for name, c, size in walls:
+        clearance = float(_box_distance(points[:, :2], c[:2], size[:2]).min())
+        if clearance < w.margin:
+            raise Rejected(f"the path passes within {clearance:.3g} {family.unit} of {name} (margin {w.margin:g})")
+    obstacles = [{"name": name, "shape": "box", "centre": c[:2], "size": size, "criterion": False}
+                 for name, c, size in walls]
+    obstacles += [{"name": n, "shape": "point", "centre": c} for n, c in
+                  (("A", [face, top]), ("B", [face + thickness, top]), ("C", [face + thickness, sill]),
+                   ("D", [face, sill]))]
+    criterion = {"k_p": family.criterion.k_p, "lambda": _draw(rng, family.criterion.lambda_),
+                 "dmin": family.criterion.dmin}
+    if family.criterion.links:
+        criterion["links"] = list(family.criterion.links)
+    table = {
+        "q0": q0, "obstacles": obstacles,
+        "path": {"duration": _draw(rng, family.path.duration), "parts": _draw_int(rng, family.path.parts),
+                 "segments": [{"type": "arc", "centre": centre[:2], "angle": -math.pi / 2},
+                              {"type": "line", "to": line_end[:2]}]},
+        "criterion": criterion,
+    }
+    return table, points
+
+
 def _scene_table(family: FamilyFile, robot, rng: np.random.Generator) -> tuple[dict, np.ndarray]:
     """The drawn scene (as TOML-ready tables) and its path points (file units) for the checks."""
+    if family.window is not None:
+        return _window_table(family, robot, rng)
     from redbench.problem.path import Arc, Line
     from redbench.problem.path import Path as TaskPath
 

@@ -31,7 +31,7 @@ def _range(value: float | list[float]) -> tuple[float, float]:
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
 
 Range = Annotated[Finite | list[Finite], Field(description="a number, or [lo, hi] drawn uniformly")]
@@ -76,9 +76,9 @@ class PathFamily(_Strict):
     parts: int | list[int] = Field(20, description="an integer or [lo, hi]")
     segments: int | list[int] = Field(1, description="number of segments, an integer or [lo, hi]")
     kinds: list[Literal["line", "arc"]] = Field(["line", "arc"], min_length=1)
-    line_length: Range = Field(..., description="file units")
-    arc_radius: Range = Field(..., description="file units")
-    arc_angle: Range = Field(..., description="rad, magnitude; the sign is drawn")
+    line_length: Range | None = Field(None, description="file units (beside-path layout)")
+    arc_radius: Range | None = Field(None, description="file units (beside-path layout)")
+    arc_angle: Range | None = Field(None, description="rad, magnitude; the sign is drawn (beside-path layout)")
     plane_normal: list[Finite] | None = Field(None, description="arcs in this plane (default: z for planar "
                                                                     "robots, a random plane otherwise)")
 
@@ -95,12 +95,12 @@ class PathFamily(_Strict):
     @field_validator("line_length", "arc_radius")
     @classmethod
     def _lengths(cls, v, info):
-        return _check_range(v, 0.0, BOUND, info.field_name)
+        return v if v is None else _check_range(v, 0.0, BOUND, info.field_name)
 
     @field_validator("arc_angle")
     @classmethod
     def _angle(cls, v):
-        return _check_range(v, 0.0, 6.3, "arc_angle")
+        return v if v is None else _check_range(v, 0.0, 6.3, "arc_angle")
 
 
 class ObstacleFamily(_Strict):
@@ -132,15 +132,50 @@ class ObstacleFamily(_Strict):
         return _check_range(v, 0.0, 1.0, "at")
 
 
+class WindowFamily(_Strict):
+    """The paper's §4 window task with drawn geometry (planar, file units): a wall whose outer face is at
+    x = ``face`` and ``thickness`` thick, an opening from ``sill`` to ``sill + opening`` high; the corners
+    A, B, C, D of the opening are the criterion's points, the wall above and below it boxes (collision
+    only). The path: from the start, an arc of ``arc_radius`` about the point that far below it, a
+    quarter turn clockwise (into the wall), then a line ``drop`` down; every path point at least
+    ``margin`` from the wall."""
+
+    face: Range = 0.0
+    thickness: Range
+    sill: Range
+    opening: Range
+    arc_radius: Range
+    drop: Range
+    margin: Finite = Field(..., gt=0)
+
+    @field_validator("face", "thickness", "sill", "opening", "arc_radius", "drop")
+    @classmethod
+    def _lengths(cls, v, info):
+        return _check_range(v, -BOUND if info.field_name == "face" else 0.0, BOUND, info.field_name)
+
+
 class CriterionFamily(_Strict):
     k_p: Finite = Field(..., ge=0, le=1e12, description="per unit²")
-    lambda_over_radius: Range = Field(..., description="λ = this × the first obstacle's radius")
+    lambda_over_radius: Range | None = Field(None, description="λ = this × the first obstacle's radius")
+    lambda_: Range | None = Field(None, alias="lambda", description="λ itself (file units), instead")
     dmin: Literal["centre", "surface"] = "centre"
+    links: list[str] | None = Field(None, description="the robot geometries in d_min (default all)")
 
     @field_validator("lambda_over_radius")
     @classmethod
     def _factor(cls, v):
-        return _check_range(v, 1e-3, 1000.0, "lambda_over_radius")
+        return v if v is None else _check_range(v, 1e-3, 1000.0, "lambda_over_radius")
+
+    @field_validator("lambda_")
+    @classmethod
+    def _lambda(cls, v):
+        return v if v is None else _check_range(v, 0.0, BOUND, "lambda")
+
+    @model_validator(mode="after")
+    def _one_lambda(self):
+        if (self.lambda_over_radius is None) == (self.lambda_ is None):
+            raise ValueError("give exactly one of lambda_over_radius and lambda")
+        return self
 
 
 class FamilyFile(_Strict):
@@ -156,9 +191,22 @@ class FamilyFile(_Strict):
                                                                      "often than this is an error")
     start: StartSpec
     path: PathFamily
-    obstacles: ObstacleFamily
+    obstacles: ObstacleFamily | None = Field(None, description="obstacles beside a drawn path (this layout) ...")
+    window: WindowFamily | None = Field(None, description="... or the window task's wall and path (that one)")
     criterion: CriterionFamily
     methods: dict[str, dict[str, Finite | int | str | bool]] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _one_layout(self):
+        if (self.obstacles is None) == (self.window is None):
+            raise ValueError("give exactly one of [obstacles] (obstacles beside a drawn path) and [window]")
+        if self.obstacles is not None:
+            missing = [k for k in ("line_length", "arc_radius", "arc_angle") if getattr(self.path, k) is None]
+            if missing:
+                raise ValueError(f"path.{missing[0]} is needed with [obstacles]")
+            if self.criterion.lambda_over_radius is None:
+                raise ValueError("criterion.lambda_over_radius is needed with [obstacles]")
+        return self
 
 
 def family_json_schema() -> dict:
