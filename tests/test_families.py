@@ -191,3 +191,31 @@ def test_paired_comparison_and_claim_rates_on_a_known_table():
     assert p.sign_p == pytest.approx(sign_test(6, 2)) and p.median_difference == pytest.approx(0.002)
     rates = claim_rates(cells)
     assert (rates["1"].k, rates["1"].n, rates["2"].k) == (9, 10, 9)
+
+
+@pytest.mark.slow
+def test_the_committed_family_results_are_reproduced(tmp_path):
+    """The first ten instances of planar3r-near-path × the paper's methods, run afresh, equal
+    results/families/cells.csv in every non-timing column, and the report judges the claims over the
+    family (the share with its interval) from the store."""
+    from redbench.reporting.report import build_report
+    from redbench.running.export import export
+    from redbench.running.metrics import TIMING_COLUMNS
+    from redbench.running.runner import run_matrix
+
+    run_matrix(load_matrix("families", only="planar3r-near-path#?/*"), tmp_path / "out", progress=False)
+    export(tmp_path / "out", csv=tmp_path / "cells.csv")
+    fresh = pd.read_csv(tmp_path / "cells.csv")
+    committed = pd.read_csv("results/families/cells.csv")
+    committed = committed[committed.scene.isin(set(fresh.scene))].reset_index(drop=True)
+    assert len(fresh) == len(committed) == 50
+    for column in committed.columns:
+        if column in TIMING_COLUMNS:
+            continue
+        if committed[column].dtype.kind in "fi":
+            np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-6, atol=1e-15, err_msg=column)
+        else:
+            assert list(fresh[column].astype(str)) == list(committed[column].astype(str)), column
+    text = build_report(tmp_path / "out")[0].read_text()
+    assert "## Scene families" in text and "| planar3r-near-path | 1 |" in text
+    assert (tmp_path / "out" / "figures" / "family_planar3r-near-path.png").is_file()

@@ -214,6 +214,19 @@ def family_json_schema() -> dict:
     return FamilyFile.model_json_schema()
 
 
+def _keys_at(loc: tuple) -> list[str]:
+    """The keys a family file allows in the table at ``loc`` (for an unknown-key error)."""
+    model: type[BaseModel] = FamilyFile
+    for part in loc:
+        annotation = model.model_fields[str(part)].annotation if str(part) in model.model_fields else None
+        nested = [a for a in getattr(annotation, "__args__", (annotation,)) if isinstance(a, type)
+                  and issubclass(a, BaseModel)]
+        if not nested:
+            return []
+        model = nested[0]
+    return sorted(field.alias or name for name, field in model.model_fields.items())
+
+
 def read_family(path: Path) -> tuple[FamilyFile, bytes]:
     """Read and validate a family file; a bad key raises one :class:`FamilyFileError` naming it."""
     try:
@@ -232,5 +245,5 @@ def read_family(path: Path) -> tuple[FamilyFile, bytes]:
         key = ".".join(str(part) for part in error["loc"] if not str(part).startswith(("function-", "list[")))
         message = error["msg"].removeprefix("Value error, ")
         if error["type"] == "extra_forbidden":
-            message = "unknown key"
+            message = f"unknown key; valid keys: {', '.join(_keys_at(error['loc'][:-1]))}"
         raise FamilyFileError(path, key or None, message) from None
