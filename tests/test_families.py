@@ -200,8 +200,8 @@ def test_the_committed_family_results_are_reproduced(tmp_path):
     family (the share with its interval) from the store."""
     from redbench.reporting.report import build_report
     from redbench.running.export import export
-    from redbench.running.metrics import TIMING_COLUMNS
     from redbench.running.runner import run_matrix
+    from tests.committed import assert_same_non_timing
 
     run_matrix(load_matrix("families", only="planar3r-near-path#?/*"), tmp_path / "out", progress=False)
     export(tmp_path / "out", csv=tmp_path / "cells.csv")
@@ -209,13 +209,7 @@ def test_the_committed_family_results_are_reproduced(tmp_path):
     committed = pd.read_csv("results/families/cells.csv")
     committed = committed[committed.scene.isin(set(fresh.scene))].reset_index(drop=True)
     assert len(fresh) == len(committed) == 50
-    for column in committed.columns:
-        if column in TIMING_COLUMNS:
-            continue
-        if committed[column].dtype.kind in "fi":
-            np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-6, atol=1e-15, err_msg=column)
-        else:
-            assert list(fresh[column].astype(str)) == list(committed[column].astype(str)), column
+    assert_same_non_timing(fresh, committed)
     text = build_report(tmp_path / "out")[0].read_text()
     assert "## Scene families" in text and "| planar3r-near-path | 1 |" in text
     assert (tmp_path / "out" / "figures" / "family_planar3r-near-path.png").is_file()

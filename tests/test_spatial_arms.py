@@ -205,8 +205,8 @@ def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
     from redbench.reporting.report import build_report
     from redbench.running.export import export
     from redbench.running.matrix import load_matrix
-    from redbench.running.metrics import TIMING_COLUMNS
     from redbench.running.runner import run_matrix
+    from tests.committed import assert_same_non_timing
 
     run_matrix(load_matrix("spatial", only="*/stepwise*"), tmp_path / "out", progress=False)
     fresh = export(tmp_path / "out", csv=tmp_path / "cells.csv")
@@ -214,13 +214,7 @@ def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
     committed = committed[committed.method == "stepwise"].reset_index(drop=True)
     fresh = pd.read_csv(tmp_path / "cells.csv")
     assert len(fresh) == len(committed) == 6
-    for column in committed.columns:
-        if column in TIMING_COLUMNS:
-            continue
-        if committed[column].dtype.kind in "fi":
-            np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-6, atol=1e-15, err_msg=column)
-        else:
-            assert list(fresh[column].astype(str)) == list(committed[column].astype(str)), column
+    assert_same_non_timing(fresh, committed)
     md, _ = build_report(tmp_path / "out")
     text = md.read_text()
     rows = [line for line in text.splitlines() if line.startswith(("| panda-pose", "| panda-shelf", "| ur5-rail"))]
