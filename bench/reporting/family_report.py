@@ -71,20 +71,24 @@ def _paired_table(family: str, cells: pd.DataFrame) -> Table | None:
                  ["pair", "metric", "instances", "wins", "sign test p", "median difference"], rows)
 
 
-def _claims_table(families: dict[str, pd.DataFrame]) -> Table | None:
+def _claims_table(families: dict[str, pd.DataFrame], hand_made: dict[str, str]) -> Table | None:
+    """Claims 1 and 2 over each family, beside their verdicts on the paper's hand-made scenes (``hand_made``:
+    claim number → verdict, from the same run)."""
     rows = []
     for family, cells in families.items():
         if "stepwise" not in set(cells.label):
             continue
         rates = claim_rates(cells)
         rows.append([family, "1", "The stepwise method tracks the end point exactly (≤ 1e-12 m) at every sample.",
-                     str(rates["1"])])
-        rows.append([family, "2", "The stepwise method keeps every link clear of the obstacles.", str(rates["2"])])
+                     str(rates["1"]), hand_made.get("1", "not measured")])
+        rows.append([family, "2", "The stepwise method keeps every link clear of the obstacles.", str(rates["2"]),
+                     hand_made.get("2", "not measured")])
     if not rows:
         return None
     return Table("The paper's per-scene claims over each family: the share of instances on which they hold, with "
-                 "95 % Wilson intervals (a failed cell counts against them)",
-                 ["family", "#", "claim", "holds on"], rows)
+                 "95 % Wilson intervals (a failed cell counts against them), beside the verdict on the paper's "
+                 "hand-made scenes (S1, S2, the window) in this run",
+                 ["family", "#", "claim", "holds on", "hand-made scenes"], rows)
 
 
 def distributions_figure(family: str, cells: pd.DataFrame, out: Path) -> Path | None:
@@ -108,8 +112,10 @@ def distributions_figure(family: str, cells: pd.DataFrame, out: Path) -> Path | 
     return out
 
 
-def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = None) -> list:
-    """The report blocks for every family in ``cells`` (empty if there is none)."""
+def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = None,
+                   hand_made: dict[str, str] | None = None) -> list:
+    """The report blocks for every family in ``cells`` (empty if there is none); ``hand_made`` maps a
+    claim's number to its verdict on the paper's scenes."""
     marked = family_cells(cells)
     if marked.empty:
         return []
@@ -120,7 +126,7 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
                             "invalid draws are rejected and redrawn."
                             + "".join(f" {f}: {s.rejected} of {s.rejected + s.instances} draws rejected."
                                       for f, s in (summaries or {}).items())))
-    claims = _claims_table(families)
+    claims = _claims_table(families, hand_made or {})
     if claims:
         blocks.append(claims)
     for family, group in families.items():
