@@ -4,6 +4,7 @@ the statistics against scipy and hand computations."""
 import hashlib
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -31,14 +32,28 @@ def digests(family: str, count: int) -> list[str]:
 
 
 @pytest.mark.parametrize("family", FAMILIES)
-def test_instances_are_the_same_in_a_fresh_process(family):
+def test_instances_are_the_same_in_a_fresh_process(family, tmp_path, monkeypatch):
+    """Drawn anew in another process (an empty disk cache) and here (the disk cache off)."""
     code = ("import hashlib, json; from redbench.problem.families import instance, resolve_family_path; "
             f"p = resolve_family_path({family!r}); "
             "print(json.dumps([hashlib.sha256(instance(p, i).text.encode()).hexdigest() for i in range(12)]))")
+    env = {**os.environ, "REDBENCH_CACHE_DIR": str(tmp_path / "cache")}
     fresh = json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                                      timeout=300).stdout)
+                                      timeout=300, env=env).stdout)
+    monkeypatch.setenv("REDBENCH_CACHE_DIR", "")
     assert fresh == digests(family, 12)
     assert len(set(fresh)) == 12  # twelve different scenes
+    assert len(list((tmp_path / "cache").rglob("*.json"))) == 12  # the other process kept what it drew
+
+
+def test_the_disk_cache_returns_the_drawn_instance_and_redraws_a_damaged_file(tmp_path, monkeypatch):
+    monkeypatch.setenv("REDBENCH_CACHE_DIR", str(tmp_path))
+    path = resolve_family_path("window-opening")
+    first = instance(path, 3)
+    (cached,) = tmp_path.rglob("3.json")
+    assert instance(path, 3) == first
+    cached.write_text("{not json")
+    assert instance(path, 3) == first
 
 
 def _dls_reaches(robot, q0, points, rows, tol=1e-9):

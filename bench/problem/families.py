@@ -387,10 +387,68 @@ def _instance(path: Path, content_digest: str, index: int) -> Instance:
 
 
 def instance(path: Path, index: int) -> Instance:
-    """Instance ``index`` of the family file at ``path`` (cached per process)."""
+    """Instance ``index`` of the family file at ``path``: cached per process, and on disk (one JSON file
+    per instance in ``cache_dir()``, keyed by the family file's content and :func:`generator_digest`)."""
     import hashlib
 
-    return _instance(path, hashlib.sha256(path.read_bytes()).hexdigest(), index)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    folder = cache_dir()
+    cached = None if folder is None else folder / hashlib.sha256(
+        f"{digest}:{generator_digest()}".encode()).hexdigest()[:24] / f"{index}.json"
+    if cached is not None and cached.is_file():
+        try:
+            stored = json.loads(cached.read_text())
+            return Instance(**{**stored, "reasons": tuple(stored["reasons"])})
+        except (OSError, ValueError, TypeError, KeyError):
+            pass  # a damaged cache file: draw again
+    drawn = _instance(path, digest, index)
+    if cached is not None:
+        _write_atomically(cached, json.dumps(drawn.__dict__ | {"reasons": list(drawn.reasons)}))
+    return drawn
+
+
+def cache_dir() -> Path | None:
+    """Where drawn instances are kept: ``$REDBENCH_CACHE_DIR``, else ``~/.cache/redbench/instances``;
+    ``REDBENCH_CACHE_DIR=""`` turns the disk cache off."""
+    import os
+
+    value = os.environ.get("REDBENCH_CACHE_DIR")
+    if value == "":
+        return None
+    return Path(value) if value else Path.home() / ".cache" / "redbench" / "instances"
+
+
+@cache
+def generator_digest() -> str:
+    """sha256 of what a draw depends on: the sources of ``redbench.problem`` and ``redbench.robots``
+    (with the URDFs) and the numpy, pin and coal versions (numpy's generator streams may change)."""
+    import hashlib
+    import importlib.util
+    from importlib import metadata
+
+    digest = hashlib.sha256()
+    for package in ("redbench.problem", "redbench.robots"):
+        root = Path(importlib.util.find_spec(package).origin).parent
+        for file in sorted(root.rglob("*")):
+            if file.suffix in (".py", ".urdf"):
+                digest.update(str(file.relative_to(root)).encode() + b"\0" + file.read_bytes())
+    for library in ("numpy", "pin", "coal"):
+        digest.update(metadata.version(library).encode())
+    return digest.hexdigest()
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    import os
+    import tempfile
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+        with os.fdopen(handle, "w") as out:
+            out.write(text)
+        os.replace(temporary, path)
+    except OSError:
+        pass  # no cache where the folder cannot be written: draws are only slower
 
 
 def instance_scene(path: Path, index: int):
