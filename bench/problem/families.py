@@ -204,6 +204,23 @@ def _draw_scene(family: FamilyFile, robot, rng: np.random.Generator) -> dict:
     return {"q0": q0, "segments": segments, "scale": scale}
 
 
+def _table_path(start: np.ndarray, segments: list[dict]):
+    """The path of drawn segment tables (file units; planar points padded with z = 0, an arc's normal z
+    unless given), from ``start``, as ``load_problem`` builds it from the scene file (``path.chain``)."""
+    from redbench.problem.path import Path as TaskPath
+    from redbench.problem.path import chain
+    from redbench.problem.scene import SegmentSpec
+
+    def point(values) -> np.ndarray:
+        return np.append(values, 0.0) if len(values) == 2 else np.asarray(values)
+
+    specs = [SegmentSpec("line", to=point(seg["to"])) if seg["type"] == "line" else
+             SegmentSpec("arc", centre=point(seg["centre"]), angle=seg["angle"],
+                         normal=np.asarray(seg.get("normal", [0.0, 0.0, 1.0])))
+             for seg in segments]
+    return TaskPath(chain(start, specs), 1.0, 1)
+
+
 def _box_distance(points: np.ndarray, centre: np.ndarray, size: np.ndarray) -> np.ndarray:
     """Distance of each point to an axis-aligned box (0 inside), by hand: ‖max(|p − c| − s/2, 0)‖."""
     return np.linalg.norm(np.maximum(np.abs(points - centre) - size / 2, 0.0), axis=1)
@@ -211,8 +228,7 @@ def _box_distance(points: np.ndarray, centre: np.ndarray, size: np.ndarray) -> n
 
 def _window_table(family: FamilyFile, robot, rng: np.random.Generator) -> tuple[dict, np.ndarray]:
     """The window layout (``family_file.WindowFamily``): wall, corner points and the arc-then-line path."""
-    from redbench.problem.path import Arc, Line
-    from redbench.problem.path import Path as TaskPath
+    from redbench.problem.path import Arc
     from redbench.problem.scene import UNITS
 
     scale = UNITS[family.unit]
@@ -224,9 +240,9 @@ def _window_table(family: FamilyFile, robot, rng: np.random.Generator) -> tuple[
     radius, drop = _draw(rng, w.arc_radius), _draw(rng, w.drop)
     top, above = sill + opening, 1.0 / scale  # the wall above the opening: 1 m high
     centre = start - np.array([0.0, radius, 0.0])
-    arc = Arc(start, centre, np.array([0.0, 0.0, 1.0]), -math.pi / 2)
-    line_end = arc.end - np.array([0.0, drop, 0.0])
-    points = TaskPath((arc, Line(arc.end, line_end)), 1.0, 1).samples(PATH_CHECK_SAMPLES).points
+    line_end = Arc(start, centre, np.array([0.0, 0.0, 1.0]), -math.pi / 2).end - np.array([0.0, drop, 0.0])
+    segments = [{"type": "arc", "centre": centre[:2], "angle": -math.pi / 2}, {"type": "line", "to": line_end[:2]}]
+    points = _table_path(start, segments).samples(PATH_CHECK_SAMPLES).points
     walls = [("wall-below-window", np.array([face + thickness / 2, sill / 2, 0.0]), np.array([thickness, sill, 10.0])),
              ("wall-above-window", np.array([face + thickness / 2, top + above / 2, 0.0]),
               np.array([thickness, above, 10.0]))]
@@ -246,8 +262,7 @@ def _window_table(family: FamilyFile, robot, rng: np.random.Generator) -> tuple[
     table = {
         "q0": q0, "obstacles": obstacles,
         "path": {"duration": _draw(rng, family.path.duration), "parts": _draw_int(rng, family.path.parts),
-                 "segments": [{"type": "arc", "centre": centre[:2], "angle": -math.pi / 2},
-                              {"type": "line", "to": line_end[:2]}]},
+                 "segments": segments},
         "criterion": criterion,
     }
     return table, points
@@ -257,22 +272,8 @@ def _scene_table(family: FamilyFile, robot, rng: np.random.Generator) -> tuple[d
     """The drawn scene (as TOML-ready tables) and its path points (file units) for the checks."""
     if family.window is not None:
         return _window_table(family, robot, rng)
-    from redbench.problem.path import Arc, Line
-    from redbench.problem.path import Path as TaskPath
-
     drawn = _draw_scene(family, robot, rng)
-    scale = drawn["scale"]
-    start = robot.task_point(drawn["q0"]) / scale
-    pieces, current = [], start
-    for seg in drawn["segments"]:
-        if seg["type"] == "line":
-            piece = Line(current, np.append(seg["to"], 0.0) if len(seg["to"]) == 2 else np.asarray(seg["to"]))
-        else:
-            centre = np.append(seg["centre"], 0.0) if len(seg["centre"]) == 2 else np.asarray(seg["centre"])
-            piece = Arc(current, centre, np.asarray(seg.get("normal", [0.0, 0.0, 1.0])), seg["angle"])
-        pieces.append(piece)
-        current = piece.end
-    path = TaskPath(tuple(pieces), 1.0, 1)
+    path = _table_path(robot.task_point(drawn["q0"]) / drawn["scale"], drawn["segments"])
     points = path.samples(PATH_CHECK_SAMPLES).points
     # 3. obstacles beside the path
     obstacles = []

@@ -79,6 +79,18 @@ class Arc:
 Segment = Line | Arc
 
 
+def chain(start: np.ndarray, specs) -> tuple[Segment, ...]:
+    """Segments joined end to start, from ``start``: for each spec (``type``, and ``to`` for a line or
+    ``centre``, ``normal``, ``angle`` for an arc, 3-D points, any one unit) a :class:`Line` to ``to`` or
+    an :class:`Arc` about ``centre``, each starting at the previous one's end."""
+    segments, current = [], start
+    for spec in specs:
+        segment = Line(current, spec.to) if spec.type == "line" else Arc(current, spec.centre, spec.normal, spec.angle)
+        segments.append(segment)
+        current = segment.end
+    return tuple(segments)
+
+
 @dataclass(frozen=True)
 class Turn:
     """The orientation change over one segment: ``angle`` (rad) about the world unit ``axis``."""

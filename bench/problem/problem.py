@@ -20,7 +20,7 @@ from redbench.errors import InfeasibleProblemError, SceneFileError, UnknownNameE
 from redbench.problem.criterion import Criterion
 from redbench.problem.distances import DistanceEvaluator, DistanceModel
 from redbench.problem.obstacles import build_scene_geometry
-from redbench.problem.path import Arc, Line, Path, PathSamples, Turn
+from redbench.problem.path import Path, PathSamples, Turn, chain
 from redbench.problem.scene import SceneSpec, read_scene
 from redbench.robots import Robot, load_robot
 
@@ -95,19 +95,11 @@ class Problem:
 
 def _build_path(scene: SceneSpec, start: np.ndarray, start_rotation: np.ndarray) -> Path:
     """The scene's segments from the task point at q0; pose tasks carry the orientation from q0's."""
-    segments = []
-    current = start
-    for seg in scene.segments:
-        if seg.type == "line":
-            segment = Line(current, seg.to)
-        else:
-            segment = Arc(current, seg.centre, seg.normal, seg.angle)
-        segments.append(segment)
-        current = segment.end
+    segments = chain(start, scene.segments)
     if scene.task_space != "pose":
-        return Path(tuple(segments), scene.duration, scene.parts)
+        return Path(segments, scene.duration, scene.parts)
     turns = tuple(Turn(seg.turn_axis, seg.turn) for seg in scene.segments)
-    return Path(tuple(segments), scene.duration, scene.parts, start_rotation.copy(), turns)
+    return Path(segments, scene.duration, scene.parts, start_rotation.copy(), turns)
 
 
 def _fmt(values: np.ndarray, scale: float) -> str:
