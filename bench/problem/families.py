@@ -42,11 +42,11 @@ import pinocchio as pin
 
 from redbench.errors import FamilyFileError, InfeasibleProblemError, UnknownNameError
 from redbench.problem.family_file import FamilyFile, _range, read_family
+from redbench.problem.instance_names import split_instance_name
 from redbench.problem.named_files import toml_names
 
 MAX_ATTEMPTS = 1000  # draws per instance before the family is declared unusable
 PATH_CHECK_SAMPLES = 400
-_REFERENCE = re.compile(r"^(?P<family>.+)#(?P<index>\d+)$")
 
 
 def families_dir() -> Path:
@@ -76,10 +76,8 @@ def resolve_family_path(name_or_path: str | Path) -> Path:
 
 def instance_reference(name_or_path) -> tuple[Path, int] | None:
     """``(family file, i)`` for a ``FAMILY#i`` name, else None."""
-    match = _REFERENCE.match(str(name_or_path))
-    if match is None:
-        return None
-    return resolve_family_path(match["family"]), int(match["index"])
+    split = split_instance_name(name_or_path)
+    return None if split is None else (resolve_family_path(split[0]), split[1])
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from redbench.errors import SceneFileError
+from redbench.problem.instance_names import split_instance_name
 from redbench.problem.named_files import resolve_named_file, toml_names
 from redbench.problem.table_reader import (
     MAX_DURATION_S,
@@ -155,13 +156,10 @@ def _turn(s: TableReader, task_space: str) -> dict[str, Any]:
 def read_scene(name_or_path: str | Path) -> SceneSpec:
     """Read and validate a scene file (by name or path) into SI units; ``FAMILY#i`` (a family name or
     file, ``#``, an instance number) is instance i of a scene family (:mod:`families`)."""
-    from redbench.problem.families import instance_reference
+    if split_instance_name(name_or_path) is not None:  # the family machinery (pydantic) only for instances
+        from redbench.problem.families import instance_reference, instance_scene
 
-    reference = instance_reference(name_or_path)
-    if reference is not None:
-        from redbench.problem.families import instance_scene
-
-        return instance_scene(*reference)
+        return instance_scene(*instance_reference(name_or_path))
     path = resolve_scene_path(name_or_path)
     try:
         if path.stat().st_size > MAX_FILE_BYTES:

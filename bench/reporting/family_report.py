@@ -14,9 +14,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from redbench.problem.instance_names import family_of  # noqa: E402
 from redbench.reporting.document import Figure, Heading, Paragraph, Table  # noqa: E402
 from redbench.reporting.family_stats import claim_rates, paired, wilson  # noqa: E402
-from redbench.running.export import family_of  # noqa: E402
 
 # (column, header, scale to the shown unit, higher is better) for the paired comparisons and box plots
 COMPARED = (("min_clearance_m", "min clearance [mm]", 1e3, True), ("max_tracking_error_m", "max error [mm]", 1e3,

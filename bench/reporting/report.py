@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from redbench.errors import RedbenchError
+from redbench.problem.instance_names import family_of
 from redbench.reporting import figures
 from redbench.reporting.claims import MISSING, evaluate_claims
 from redbench.reporting.document import Document, Figure, Heading, Paragraph, Table
@@ -18,7 +19,6 @@ from redbench.reporting.family_report import family_cells, family_section
 from redbench.reporting.results_view import ResultsView
 from redbench.reporting.sgm import normalised_sgm
 from redbench.reporting.spatial_checks import spatial_checks
-from redbench.running.export import family_of
 
 # (column, header, scale to the shown unit, lower is better)
 SCENE_COLUMNS = (
@@ -52,11 +52,12 @@ def family_summaries(cells: pd.DataFrame) -> dict:
     """Per family in the run, its draw summary (instances, rejections), recomputed from the family file."""
     from redbench.errors import RedbenchError
     from redbench.problem.families import resolve_family_path, summarise
+    from redbench.problem.instance_names import split_instance_name
 
     out = {}
     for family, group in family_cells(cells).groupby("family"):
         try:
-            count = 1 + max(int(scene.rsplit("#", 1)[1]) for scene in group.scene)
+            count = 1 + max(split_instance_name(scene)[1] for scene in group.scene)
             out[family] = summarise(resolve_family_path(family), count)
         except RedbenchError:  # a family file that has changed or gone: no summary
             continue

@@ -7,6 +7,7 @@ from pathlib import Path
 import pandas as pd
 
 from redbench.errors import RedbenchError
+from redbench.problem.instance_names import family_of
 from redbench.running.metrics import METRIC_COLUMNS
 from redbench.running.store import Store
 
@@ -40,13 +41,6 @@ def export(directory: str | Path, csv: str | Path | None = None, parquet: str | 
     if parquet:
         frame.to_parquet(parquet, index=False)
     return frame
-
-
-def family_of(scene: str) -> str:
-    """The family of a family instance's scene name (``planar3r-near-path#17`` → ``planar3r-near-path``),
-    or the scene name itself."""
-    head, sep, tail = scene.rpartition("#")
-    return head if sep and tail.isdigit() else scene
 
 
 def summary_table(frame: pd.DataFrame) -> str:

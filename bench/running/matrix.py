@@ -105,13 +105,8 @@ def cell_key(scene_content: bytes, method: str, params: dict[str, Any], repeat: 
     return digest.hexdigest()[:20]
 
 
-def _instance_number(scene: str) -> int | None:
-    match = re.match(r"^.+#(\d+)$", str(scene))
-    return int(match[1]) if match else None
-
-
 def _expand_families(group: TableReader, scenes: list[str], scene_cache: dict,
-                     instance_paths: dict[str, str]) -> list[str]:
+                     instance_paths: dict[str, tuple[str, int]]) -> list[str]:
     """``FAMILY:N`` entries expanded into the names ``FAMILY#0`` … ``FAMILY#N−1``, each instance drawn
     (and its content and defaults put in ``scene_cache``); a family that rejects most of its draws,
     or an unknown family, fails naming the group's ``scenes`` key."""
@@ -132,7 +127,7 @@ def _expand_families(group: TableReader, scenes: list[str], scene_cache: dict,
             for i in range(count):
                 spec = instance_scene(family_path, i)
                 scene_cache[spec.name] = (spec.content, spec.method_defaults)
-                instance_paths[spec.name] = f"{family_path}#{i}"
+                instance_paths[spec.name] = (f"{family_path}#{i}", i)
                 out.append(spec.name)
         except RedbenchError as exc:
             raise group.fail("scenes", str(exc)) from None
@@ -210,7 +205,8 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
         raise top.fail("groups", "expected at least one [[groups]] table")
     cells: dict[tuple, Cell] = {}
     scene_cache: dict[Path | str, tuple[bytes, dict]] = {}
-    instance_paths: dict[str, str] = {}  # a family instance's name → "FAMILY_FILE#i", how workers load it
+    # a family instance's name → ("FAMILY_FILE#i", how workers load it; i)
+    instance_paths: dict[str, tuple[str, int]] = {}
     expanded = 0
     for g, table in enumerate(groups):
         group = top.item("groups", g, table)
@@ -247,7 +243,7 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
             except RedbenchError as exc:
                 raise group.fail("scenes", str(exc)) from None
             content, defaults = scene_cache[scene_path]
-            instance = _instance_number(scene) if scene in instance_paths else None
+            instance = instance_paths[scene][1] if scene in instance_paths else None
             keep_series = instance is None or instance < series_count
             for m in method_list:
                 source = sources.get(m)
@@ -257,7 +253,7 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                     for r in range(group_repeats):
                         key = cell_key(content, m, resolved, r, version, method_version, group_timing)
                         cell = Cell(scene if instance is not None else scene_path.stem,
-                                    str(scene_path) if instance is None else instance_paths[scene], m, combo, r,
+                                    str(scene_path) if instance is None else instance_paths[scene][0], m, combo, r,
                                     group_timing, key,
                                     plugins, resolved, source.origin if source else f"unavailable: {unavailable[m]}",
                                     keep_series)
