@@ -354,8 +354,7 @@ def load_family(path: Path) -> FamilyFile:
     return _family(path, hashlib.sha256(path.read_bytes()).hexdigest())
 
 
-@cache
-def _instance(path: Path, content_digest: str, index: int) -> Instance:
+def _draw_instance(path: Path, content_digest: str, index: int) -> Instance:
     from redbench.problem.problem import problem_from_spec
     from redbench.problem.scene import parse_scene
     from redbench.robots import load_robot
@@ -390,9 +389,17 @@ def instance(path: Path, index: int) -> Instance:
     per instance in ``cache_dir()``, keyed by the family file's content and :func:`generator_digest`)."""
     import hashlib
 
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
     folder = cache_dir()
-    cached = None if folder is None else folder / hashlib.sha256(
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    return _instance(path, digest, index, None if folder is None else str(folder))
+
+
+@cache
+def _instance(path: Path, digest: str, index: int, folder: str | None) -> Instance:
+    """The process cache over the disk cache (in ``folder``, None: off) over the draw."""
+    import hashlib
+
+    cached = None if folder is None else Path(folder) / hashlib.sha256(
         f"{digest}:{generator_digest()}".encode()).hexdigest()[:24] / f"{index}.json"
     if cached is not None and cached.is_file():
         try:
@@ -400,7 +407,7 @@ def instance(path: Path, index: int) -> Instance:
             return Instance(**{**stored, "reasons": tuple(stored["reasons"])})
         except (OSError, ValueError, TypeError, KeyError):
             pass  # a damaged cache file: draw again
-    drawn = _instance(path, digest, index)
+    drawn = _draw_instance(path, digest, index)
     if cached is not None:
         _write_atomically(cached, json.dumps(drawn.__dict__ | {"reasons": list(drawn.reasons)}))
     return drawn
