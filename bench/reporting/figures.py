@@ -16,7 +16,8 @@ import numpy as np  # noqa: E402
 
 from redbench.errors import RedbenchError  # noqa: E402
 from redbench.problem.problem import load_problem  # noqa: E402
-from redbench.reporting.drawing import THREE_VIEWS, draw_obstacles  # noqa: E402
+from redbench.reporting.drawing import draw_obstacles  # noqa: E402
+from redbench.reporting.drawing import three_views as drawing_three_views  # noqa: E402
 from redbench.reporting.results_view import ResultsView  # noqa: E402
 from redbench.running.metrics import joint_velocities, tracking_errors  # noqa: E402
 
@@ -77,21 +78,18 @@ def three_views(view: ResultsView, scene: str, out: Path, title: str) -> Path | 
         return None
     problem = load_problem(scene)
     scale, unit = problem.scene.scale, problem.scene.unit
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5))
     cmap = plt.get_cmap("viridis")
     n = len(series.q)
     shown = np.unique(np.linspace(0, n - 1, SPATIAL_POSES).round().astype(int))
-    names = "xyz"
-    for ax, (label, (i, j)) in zip(axes, THREE_VIEWS):
+    poses = [problem.robot.draw_points(series.q[k]) / scale for k in shown]
+
+    def draw(ax, i, j):
         draw_obstacles(ax, problem.scene.obstacles, scale, axes=(i, j))
-        for k in shown:
-            pts = problem.robot.draw_points(series.q[k]) / scale
+        for k, pts in zip(shown, poses):
             ax.plot(pts[:, i], pts[:, j], "-o", color=cmap(k / max(1, n - 1)), lw=1.2, ms=2)
         ax.plot(series.target[:, i] / scale, series.target[:, j] / scale, "k--", lw=1, label="path")
-        ax.set_aspect("equal")
-        ax.set_xlabel(f"{names[i]} [{unit}]")
-        ax.set_ylabel(f"{names[j]} [{unit}]")
-        ax.set_title(label)
+
+    fig, axes = drawing_three_views(unit, draw)
     axes[0].legend(loc="best")
     fig.suptitle(title)
     return _save(fig, out)

@@ -53,7 +53,7 @@ def plot_scene(problem: Problem, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from redbench.reporting.drawing import THREE_VIEWS, draw_obstacles
+    from redbench.reporting.drawing import draw_obstacles, three_views
 
     s, scale = problem.scene, problem.scene.scale
     robot = problem.robot
@@ -70,16 +70,12 @@ def plot_scene(problem: Problem, out: Path) -> None:
         ax.set_xlabel(f"x [{s.unit}]")
         ax.set_ylabel(f"y [{s.unit}]")
     else:  # three orthogonal views, as in the report
-        fig, axes = plt.subplots(1, 3, figsize=(15, 5))
-        names = "xyz"
-        for ax, (label, (i, j)) in zip(axes, THREE_VIEWS):
+        def draw(ax, i, j):
             draw_obstacles(ax, s.obstacles, scale, names=True, axes=(i, j))
             ax.plot(path[:, i], path[:, j], "b-", lw=1, label="path")
             ax.plot(pts[:, i], pts[:, j], "ko-", lw=2, label="robot at q0")
-            ax.set_aspect("equal")
-            ax.set_xlabel(f"{names[i]} [{s.unit}]")
-            ax.set_ylabel(f"{names[j]} [{s.unit}]")
-            ax.set_title(label)
+
+        fig, axes = three_views(s.unit, draw)
         fig.suptitle(f"{s.name}: robot at q0, obstacles and path")
         ax = axes[0]
     if robot.planar:
