@@ -127,6 +127,16 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_explore(args: argparse.Namespace) -> int:
+    from redbench.reporting.explorer.site import build_site
+
+    index, built = build_site(args.dir, args.out, baseline=args.baseline, threshold=args.threshold)
+    compared = "" if built["regressions"] is None else f", {built['regressions']} regression(s) against {args.baseline}"
+    print(f"wrote {index}: {built['cells']} cells, {built['series']} with series, {built['bytes'] / 1e6:.1f} MB"
+          f"{compared}")
+    return 0
+
+
 def _cmd_perf(args: argparse.Namespace) -> int:
     from redbench.perf.timing import BUILT_IN, DEFAULT_SCENES, describe, run_perf
 
@@ -217,6 +227,13 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="write DIR/report.md and DIR/report.html from the store")
     rep.add_argument("dir", help="results directory")
     rep.set_defaults(func=_cmd_report)
+    explore = sub.add_parser("explore", help="write a static results explorer (HTML) for a store")
+    explore.add_argument("dir", help="results directory")
+    explore.add_argument("--out", metavar="SITE", help="folder of the site (default DIR/explore)")
+    explore.add_argument("--baseline", metavar="A", help="results directory to compare with (A: before, DIR: after)")
+    explore.add_argument("--threshold", type=fraction, default=0.05,
+                         help="relative change flagged in the comparison (default 0.05)")
+    explore.set_defaults(func=_cmd_explore)
     perf = sub.add_parser("perf", help="time each method's step against its lean floor, in one process")
     perf.add_argument("scenes", nargs="*", help="scene names (default: paper-timing panda-spheres)")
     perf.add_argument("--methods", nargs="+", metavar="NAME", help="methods to time (default: the built-in ones)")

@@ -1,6 +1,6 @@
 """A small document model rendered to Markdown and to standalone HTML (figures embedded).
 
-Blocks: headings, paragraphs, tables (a one-line title before each, as every report table
+Blocks: headings, paragraphs, links, tables (a one-line title before each, as every report table
 has) and figures (PNG files, embedded in the HTML as base64 so it opens from disk).
 """
 
@@ -21,6 +21,14 @@ class Heading:
 @dataclass
 class Paragraph:
     text: str
+
+
+@dataclass
+class Link:
+    """A paragraph that is one link (a relative path: the report's folder is its base)."""
+
+    text: str
+    href: str
 
 
 @dataclass
@@ -51,6 +59,8 @@ class Document:
                 out += ["#" * b.level + " " + markdown_text(b.text), ""]
             elif isinstance(b, Paragraph):
                 out += [markdown_text(b.text), ""]
+            elif isinstance(b, Link):
+                out += [f"[{markdown_text(b.text)}]({b.href})", ""]
             elif isinstance(b, Table):
                 out += [f"**{markdown_text(b.title)}**", "", "| " + " | ".join(map(markdown_text, b.header)) + " |",
                         "|" + "|".join("---" for _ in b.header) + "|"]
@@ -75,6 +85,8 @@ class Document:
                 out.append(f"<h{b.level}>{esc(b.text)}</h{b.level}>")
             elif isinstance(b, Paragraph):
                 out.append(f"<p>{esc(b.text)}</p>")
+            elif isinstance(b, Link):
+                out.append(f"<p><a href='{esc(b.href)}'>{esc(b.text)}</a></p>")
             elif isinstance(b, Table):
                 out.append(f"<div class='title'>{esc(b.title)}</div><table><thead><tr>"
                            + "".join(f"<th>{esc(h)}</th>" for h in b.header) + "</tr></thead><tbody>")

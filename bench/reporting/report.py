@@ -14,7 +14,7 @@ from redbench.errors import RedbenchError
 from redbench.problem.instance_names import family_of
 from redbench.reporting import figures
 from redbench.reporting.claims import MISSING, evaluate_claims
-from redbench.reporting.document import Document, Figure, Heading, Paragraph, Table
+from redbench.reporting.document import Document, Figure, Heading, Link, Paragraph, Table
 from redbench.reporting.family_report import family_cells, family_section
 from redbench.reporting.results_view import ResultsView
 from redbench.reporting.sgm import normalised_sgm
@@ -45,6 +45,7 @@ SUMMARY_METRICS = (
     ("median_step_s", "median step time", 1e-6),
 )
 FAILURE_PENALTY = 10.0
+EXPLORER = "explore/index.html"  # where redbench explore DIR writes its site
 MAX_FAILURES_SHOWN = 50
 
 
@@ -192,6 +193,9 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
                                 f"no cells; run a matrix that has cells first")
         doc = Document(f"redbench report: {view.run['matrix']}")
         doc.add(header_table(view, cells))
+        if (directory / EXPLORER).is_file():
+            doc.add(Link("The results explorer of this store (filters, sorting, every cell's series plotted, "
+                         "distributions per family or scene): built by redbench explore", EXPLORER))
 
         doc.add(Heading("The paper's claims"))
         claims = evaluate_claims(view)

@@ -1,0 +1,441 @@
+// The redbench results explorer: a table of cells with filters and sorting, a page per cell with its
+// stored series plotted (Vega-Lite), distributions per family or scene, and a comparison with a
+// baseline store. Every stored string is set as text (textContent), never parsed as HTML.
+"use strict";
+(function () {
+  const D = window.REDBENCH;
+  const C = window.REDBENCH_COMPARE;
+  const col = Object.fromEntries(D.columns.map((c, i) => [c, i]));
+  const meta = Object.fromEntries(D.metrics.map((m) => [m.name, m]));
+  const STATUSES = ["ok", "failed", "timeout", "skipped", "crashed"];
+  const PAGE = 100;
+  const state = {
+    filters: { robot: "", group: "", method: "", params: "", status: "", text: "" },
+    sort: { column: "scene", dir: 1 },
+    page: 0,
+    metrics: D.shown_metrics.filter((m) => D.rows.some((r) => r[col[m]] !== null)),
+  };
+  // what tests and users can read back: the Vega views of the open plots, the rows shown
+  const explorer = (window.explorer = { views: {}, shownIds: [], ready: false, route: null, errors: [] });
+
+  // ---- DOM helpers: text only ----
+  function el(tag, attrs, ...children) {
+    const node = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs || {})) {
+      if (v === null || v === undefined || v === false) continue;
+      if (k === "class") node.className = v;
+      else if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
+      else node.setAttribute(k, String(v));
+    }
+    for (const child of children.flat()) {
+      if (child === null || child === undefined) continue;
+      node.append(child instanceof Node ? child : document.createTextNode(String(child)));
+    }
+    return node;
+  }
+  const $ = (id) => document.getElementById(id);
+  function clear(node) {
+    while (node.firstChild) node.removeChild(node.firstChild);
+    return node;
+  }
+  function fmt(v) {
+    if (v === null || v === undefined) return "–";
+    if (typeof v !== "number") return String(v);
+    if (Number.isInteger(v) && Math.abs(v) < 1e6) return String(v);
+    return v.toPrecision(4);
+  }
+  function cellLabel(scene, method, params, repeat) {
+    return `${scene}/${method}${params === "{}" ? "" : " " + params}#${repeat}`;
+  }
+  function options(select, values, allLabel) {
+    clear(select);
+    if (allLabel !== null) select.append(el("option", { value: "" }, allLabel));
+    for (const v of values) select.append(el("option", { value: v }, v));
+  }
+  function distinct(index, rows) {
+    const seen = new Set();
+    for (const r of rows) if (r[index] !== null) seen.add(String(r[index]));
+    return [...seen].sort();
+  }
+
+  // ---- the cell table ----
+  function matches(r) {
+    const f = state.filters;
+    if (f.robot && String(r[col.robot]) !== f.robot) return false;
+    if (f.group && r[col.family] !== f.group) return false;
+    if (f.method && r[col.method] !== f.method) return false;
+    if (f.params && r[col.params] !== f.params) return false;
+    if (f.status && r[col.status] !== f.status) return false;
+    if (f.text) {
+      const t = f.text.toLowerCase();
+      if (![r[col.key], r[col.scene], r[col.message]].some((s) => String(s).toLowerCase().includes(t))) return false;
+    }
+    return true;
+  }
+  function compareValues(a, b) {
+    if (a === b) return 0;
+    if (a === null) return 1;
+    if (b === null) return -1;
+    if (typeof a === "number" && typeof b === "number") return a - b;
+    return String(a).localeCompare(String(b), undefined, { numeric: true });
+  }
+  function sortedRows() {
+    const i = col[state.sort.column];
+    const rows = D.rows.filter(matches);
+    rows.sort((a, b) => {
+      const c = compareValues(a[i], b[i]);
+      if (c !== 0) return (a[i] === null || b[i] === null) ? c : c * state.sort.dir;
+      return a[col.id] - b[col.id];
+    });
+    return rows;
+  }
+  function header(column, text, title) {
+    const th = el("th", { "data-column": column, title: title || null }, text);
+    if (state.sort.column === column) th.classList.add(state.sort.dir > 0 ? "sorted-asc" : "sorted-desc");
+    th.addEventListener("click", () => {
+      state.sort = { column, dir: state.sort.column === column ? -state.sort.dir : 1 };
+      renderCells();
+    });
+    return th;
+  }
+  function renderCells() {
+    const rows = sortedRows();
+    const pages = Math.max(1, Math.ceil(rows.length / PAGE));
+    state.page = Math.min(state.page, pages - 1);
+    const shown = rows.slice(state.page * PAGE, (state.page + 1) * PAGE);
+    const table = $("cells-table");
+    const head = clear(table.tHead);
+    head.append(el("tr", null, header("scene", "scene"), header("method", "method"), header("params", "parameters"),
+      header("repeat", "repeat"), header("status", "status"),
+      state.metrics.map((m) => header(m, m, meta[m].unit ? `unit: ${meta[m].unit}` : null))));
+    const body = clear(table.tBodies[0]);
+    for (const r of shown) {
+      const status = STATUSES.includes(r[col.status]) ? `status-${r[col.status]}` : null;
+      body.append(el("tr", { "data-id": r[col.id], class: status, onclick: () => { location.hash = `#cell/${r[col.id]}`; } },
+        el("td", null, r[col.scene]), el("td", null, r[col.method]), el("td", null, r[col.params]),
+        el("td", { class: "num" }, r[col.repeat]), el("td", null, r[col.status]),
+        state.metrics.map((m) => el("td", { class: "num", "data-value": r[col[m]] }, fmt(r[col[m]])))));
+    }
+    explorer.shownIds = shown.map((r) => r[col.id]);
+    $("cells-count").textContent = `${rows.length} of ${D.rows.length} cells match` +
+      (rows.length > PAGE ? `; ${PAGE} a page` : "");
+    $("page-label").textContent = `page ${state.page + 1} of ${pages}`;
+    $("page-prev").disabled = state.page === 0;
+    $("page-next").disabled = state.page >= pages - 1;
+  }
+  function setUpCells() {
+    const robots = distinct(col.robot, D.rows);
+    options($("filter-robot"), robots, "all");
+    options($("filter-group"), distinct(col.family, D.rows), "all");
+    options($("filter-method"), distinct(col.method, D.rows), "all");
+    options($("filter-params"), distinct(col.params, D.rows), "all");
+    options($("filter-status"), distinct(col.status, D.rows), "all");
+    for (const [name, id] of [["robot", "filter-robot"], ["group", "filter-group"], ["method", "filter-method"],
+      ["params", "filter-params"], ["status", "filter-status"], ["text", "filter-text"]]) {
+      $(id).addEventListener("input", (e) => {
+        state.filters[name] = e.target.value;
+        state.page = 0;
+        renderCells();
+      });
+    }
+    const choices = $("column-choices");
+    for (const m of D.metrics) {
+      const box = el("input", { type: "checkbox", value: m.name, checked: state.metrics.includes(m.name) });
+      box.addEventListener("change", () => {
+        state.metrics = D.metrics.map((x) => x.name).filter((n) =>
+          choices.querySelector(`input[value="${n}"]`).checked);
+        renderCells();
+      });
+      choices.append(el("label", null, box, " " + m.name));
+    }
+    $("page-prev").addEventListener("click", () => { state.page -= 1; renderCells(); });
+    $("page-next").addEventListener("click", () => { state.page += 1; renderCells(); });
+  }
+
+  // ---- one cell: facts, metrics, series plots ----
+  const pending = {};
+  const seriesCache = {};
+  window.REDBENCH_SERIES = function (id, data) {
+    seriesCache[id] = data;
+    if (pending[id]) pending[id].resolve(data);
+  };
+  function loadSeries(id) {
+    if (seriesCache[id]) return Promise.resolve(seriesCache[id]);
+    if (pending[id]) return pending[id].promise;
+    let resolve, reject;
+    const promise = new Promise((a, b) => { resolve = a; reject = b; });
+    pending[id] = { promise, resolve };
+    const script = el("script", { src: `data/series/${id}.js` });
+    script.addEventListener("error", () => { delete pending[id]; reject(new Error(`data/series/${id}.js is missing`)); });
+    document.head.append(script);
+    return promise;
+  }
+  function f64(b64) {
+    if (b64 === null || b64 === undefined) return null;
+    const bin = atob(b64);
+    const view = new DataView(new ArrayBuffer(bin.length));
+    for (let i = 0; i < bin.length; i++) view.setUint8(i, bin.charCodeAt(i));
+    const out = new Float64Array(bin.length / 8);
+    for (let i = 0; i < out.length; i++) out[i] = view.getFloat64(8 * i, true);
+    return out;
+  }
+  function decode(s) {
+    const cols = {};
+    for (const c of ["t", "q", "target", "end_point", "d_min", "clearance", "h", "step_s", "orientation_error"]) {
+      cols[c] = f64(s[c]);
+    }
+    cols.contacts = s.contacts;
+    cols.samples = s.samples;
+    cols.joints = s.joints;
+    return cols;
+  }
+  function lineSpec(title, records, yTitle, options) {
+    const o = options || {};
+    const layers = [{
+      mark: { type: "line", point: records.length <= 200, interpolate: o.interpolate || "linear" },
+      encoding: {
+        x: { field: o.x || "t", type: "quantitative", title: o.xTitle || "t [s]" },
+        y: { field: "value", type: "quantitative", title: yTitle, axis: { format: o.format || "~g" } },
+        color: o.color ? { field: o.color, type: "nominal", title: null } : { value: "#1f77b4" },
+        tooltip: [{ field: o.x || "t", type: "quantitative" }, { field: "value", type: "quantitative", format: ".6~g" }],
+      },
+    }];
+    if (o.rules && o.rules.length) {
+      layers.push({
+        data: { name: "rules", values: o.rules },
+        layer: [
+          { mark: { type: "rule", strokeDash: [4, 3] },
+            encoding: { y: { field: "value", type: "quantitative" }, color: { value: "#c00000" } } },
+          { mark: { type: "text", align: "left", dx: 3, dy: -5, color: "#c00000" },
+            encoding: { y: { field: "value", type: "quantitative" }, x: { value: 0 }, text: { field: "label" } } },
+        ],
+      });
+    }
+    return {
+      $schema: "https://vega.github.io/schema/vega-lite/v6.json",
+      title, width: 480, height: 200,
+      data: { name: "values", values: records },
+      layer: layers,
+    };
+  }
+  async function plot(container, name, spec) {
+    const div = el("div", { class: "plot", id: `plot-${name}` });
+    container.append(div);
+    const result = await vegaEmbed(div, spec, { actions: false, renderer: "canvas" });
+    explorer.views[name] = result.view;
+  }
+  async function renderSeries(row, s) {
+    const box = clear($("cell-plots"));
+    const n = s.samples, J = s.joints, t = s.t;
+    const error = [];
+    for (let k = 0; k < n; k++) {
+      let sum = 0;
+      for (let i = 0; i < 3; i++) {
+        const d = s.end_point[3 * k + i] - s.target[3 * k + i];
+        sum += d * d;
+      }
+      error.push({ t: t[k], value: Math.sqrt(sum) });
+    }
+    const plots = [["error", lineSpec("task error ‖p − x‖ (harness FK to the path)", error, "error [m]")]];
+    if (s.orientation_error) {
+      plots.push(["orientation", lineSpec("orientation error ‖log3(R_dᵀR)‖",
+        Array.from(s.orientation_error, (v, k) => ({ t: t[k], value: v })), "error [rad]")]);
+    }
+    const marks = D.scenes[row[col.scene]] || {};
+    const rules = [];
+    if (typeof marks.lambda_m === "number") rules.push({ value: marks.lambda_m, label: `λ = ${fmt(marks.lambda_m)} m` });
+    if (typeof marks.r_m === "number") {
+      rules.push({ value: marks.r_m, label: marks.dmin === "centre" ? `r = ${fmt(marks.r_m)} m` : "r = 0 (surface d_min)" });
+    }
+    const distance = [];
+    for (let k = 0; k < n; k++) {
+      distance.push({ t: t[k], quantity: "d_min", value: s.d_min[k] });
+      distance.push({ t: t[k], quantity: "clearance", value: s.clearance[k] });
+    }
+    plots.push(["distance", lineSpec("d_min (criterion) and clearance (coal), λ and r marked", distance, "distance [m]",
+      { color: "quantity", rules })]);
+    plots.push(["criterion", lineSpec("H_v (Eq. 5)", Array.from(s.h, (v, k) => ({ t: t[k], value: v })), "H_v")]);
+    const angles = [];
+    for (let k = 0; k < n; k++) for (let j = 0; j < J; j++) angles.push({ t: t[k], joint: `q${j + 1}`, value: s.q[J * k + j] });
+    plots.push(["joints", lineSpec("joint positions", angles, "q [rad or m]", { color: "joint" })]);
+    const velocities = [];
+    for (let k = 0; k + 1 < n; k++) {
+      for (let j = 0; j < J; j++) {
+        velocities.push({ t: t[k], joint: `q${j + 1}`, value: (s.q[J * (k + 1) + j] - s.q[J * k + j]) / (t[k + 1] - t[k]) });
+      }
+    }
+    plots.push(["velocities", lineSpec("joint velocities (q_{k+1} − q_k)/(t_{k+1} − t_k)", velocities,
+      "q̇ [rad/s or m/s]", { color: "joint", interpolate: "step-after" })]);
+    const steps = [];
+    for (let k = 1; k < n; k++) steps.push({ step: k, value: s.step_s[k] });
+    plots.push(["steps", lineSpec("time per step (the method's own step, stored)", steps, "step time [s]",
+      { x: "step", xTitle: "step", format: "~s" })]);
+    for (const [name, spec] of plots) await plot(box, name, spec);
+  }
+  async function renderCell(id) {
+    const row = D.rows[id];
+    explorer.views = {};
+    clear($("cell-plots"));
+    if (!row) {
+      $("cell-title").textContent = `no cell ${id}`;
+      return;
+    }
+    $("cell-title").textContent = cellLabel(row[col.scene], row[col.method], row[col.params], row[col.repeat]);
+    const facts = clear($("cell-facts"));
+    for (const c of ["scene", "family", "robot", "method", "params", "repeat", "status", "message", "resolved_params",
+      "method_origin", "key"]) {
+      facts.append(el("dt", null, c), el("dd", { "data-fact": c }, row[col[c]] === null ? "–" : row[col[c]]));
+    }
+    const body = clear($("cell-metrics").tBodies[0]);
+    for (const m of D.metrics) {
+      const v = row[col[m.name]];
+      if (v === null) continue;
+      body.append(el("tr", { "data-metric": m.name }, el("td", null, m.name), el("td", null, m.unit),
+        el("td", { class: "num", "data-value": v, title: String(v) }, fmt(v))));
+    }
+    const note = $("cell-series-note");
+    if (!row[col.series]) {
+      note.textContent = row[col.status] === "ok"
+        ? "No series stored for this cell (the matrix keeps series for some cells of a family only)."
+        : "No series: the cell did not finish ok.";
+      return;
+    }
+    note.textContent = "Series as stored by the harness (SI units).";
+    try {
+      const s = decode(await loadSeries(id));
+      await renderSeries(row, s);
+    } catch (err) {
+      note.textContent = `The series could not be shown: ${err.message}`;
+    }
+  }
+
+  // ---- families and scenes: distributions and summaries ----
+  function setUpGroups() {
+    const groups = [...new Set(D.groups.map((g) => g.group))].sort();
+    options($("group-choice"), groups, null);
+    options($("group-metric"), D.metrics.filter((m) => D.rows.some((r) => r[col[m.name]] !== null)).map((m) => m.name), null);
+    $("group-metric").value = "max_tracking_error_m";
+    for (const id of ["group-choice", "group-metric", "group-log"]) {
+      $(id).addEventListener("input", () => {
+        const hash = `#groups/${encodeURIComponent($("group-choice").value)}`;
+        if (location.hash !== hash) location.hash = hash; // the route draws it
+        else renderGroup($("group-choice").value);
+      });
+    }
+  }
+  function rate(r) {
+    if (!r[1]) return "–";
+    return `${(100 * r[0] / r[1]).toFixed(1)} % [${(100 * r[2]).toFixed(1)}, ${(100 * r[3]).toFixed(1)}] (${r[0]}/${r[1]})`;
+  }
+  async function renderGroup(name) {
+    explorer.views = {};
+    if (name && $("group-choice").value !== name) $("group-choice").value = name;
+    const group = $("group-choice").value;
+    const metric = $("group-metric").value;
+    const log = $("group-log").checked;
+    const summaries = D.groups.filter((g) => g.group === group);
+    const table = $("group-table");
+    const head = clear(table.tHead);
+    head.append(el("tr", null, el("th", null, "method"), el("th", null, "cells"), el("th", null, "instances"),
+      el("th", null, "success (95 % Wilson)"), el("th", null, "collision free (95 % Wilson)"),
+      D.shown_metrics.map((m) => el("th", null, `median ${m}`))));
+    const body = clear(table.tBodies[0]);
+    for (const g of summaries) {
+      body.append(el("tr", { "data-label": g.label }, el("td", null, g.label), el("td", { class: "num" }, g.cells),
+        el("td", { class: "num" }, g.instances), el("td", null, rate(g.success)), el("td", null, rate(g.collision_free)),
+        D.shown_metrics.map((m) => el("td", { class: "num", "data-value": g.medians[m] }, fmt(g.medians[m])))));
+    }
+    const values = D.rows.filter((r) => r[col.family] === group && r[col.status] === "ok" && r[col[metric]] !== null &&
+      (!log || r[col[metric]] > 0)).map((r) => ({ method: r[col.label], value: r[col[metric]] }));
+    $("group-note").textContent = `${values.length} ok cells of ${group} with a value of ${metric}` +
+      (summaries.length && summaries[0].kind === "family" ? " (one per instance and method)" : "");
+    const box = clear($("group-plot"));
+    if (!values.length) return;
+    const spec = {
+      $schema: "https://vega.github.io/schema/vega-lite/v6.json",
+      title: `${metric} over the ok cells of ${group}`,
+      width: 640,
+      data: { name: "values", values },
+      mark: { type: "boxplot", extent: "min-max" },
+      encoding: {
+        y: { field: "method", type: "nominal", title: null },
+        x: { field: "value", type: "quantitative", title: `${metric} [${meta[metric].unit}]`,
+          scale: { type: log ? "log" : "linear", zero: false } },
+      },
+    };
+    await plot(box, "distribution", spec);
+  }
+
+  // ---- comparison with a baseline store ----
+  function renderCompare() {
+    if (!C) {
+      $("compare-summary").textContent = "No comparison: build the site with --baseline A to compare a store A with this one.";
+      return;
+    }
+    $("compare-summary").textContent = `${C.summary} (A: ${C.a}, B: ${C.b}; threshold ${C.threshold})`;
+    const columns = ["cell", "metric", "A", "B", "change", ""];
+    const fill = (table, rows) => {
+      clear(table.tHead).append(el("tr", null, columns.map((c) => el("th", null, c))));
+      const body = clear(table.tBodies[0]);
+      for (const [scene, method, params, repeat, metric, a, b, change, regression] of rows) {
+        body.append(el("tr", { class: regression ? "regression" : null, "data-metric": metric },
+          el("td", null, cellLabel(scene, method, params, repeat)), el("td", null, metric),
+          el("td", { class: "num", "data-value": a }, fmt(a)), el("td", { class: "num", "data-value": b }, fmt(b)),
+          el("td", { class: "num" }, change === null ? "–" : `${(100 * change).toFixed(1)} %`),
+          el("td", { class: "flag" }, regression ? "REGRESSION" : "")));
+      }
+    };
+    fill($("compare-regressions"), C.regressions);
+    fill($("compare-changes"), C.changes);
+    $("compare-changes-note").textContent = C.changes_total > C.changes.length
+      ? `${C.changes.length} of ${C.changes_total} changes shown` : `${C.changes_total} changes`;
+    const only = clear($("compare-only"));
+    for (const [which, rows] of [["only in A", C.only_a], ["only in B", C.only_b]]) {
+      for (const [scene, method, params, repeat] of rows) only.append(el("li", null, `${which}: ${cellLabel(scene, method, params, repeat)}`));
+    }
+    if (!only.firstChild) only.append(el("li", null, "none"));
+  }
+
+  // ---- routing ----
+  function show(view) {
+    for (const v of ["cells", "cell", "groups", "compare"]) $(`view-${v}`).hidden = v !== view;
+    for (const a of document.querySelectorAll("nav a[data-view]")) {
+      a.classList.toggle("current", a.dataset.view === view || (view === "cell" && a.dataset.view === "cells"));
+    }
+  }
+  async function route() {
+    explorer.ready = false;
+    const hash = decodeURIComponent(location.hash.slice(1));
+    explorer.route = null;
+    if (hash.startsWith("cell/")) {
+      show("cell");
+      await renderCell(Number(hash.slice(5)));
+    } else if (hash.startsWith("groups")) {
+      show("groups");
+      await renderGroup(hash.slice(7));
+    } else if (hash === "compare") {
+      show("compare");
+      renderCompare();
+    } else {
+      show("cells");
+      renderCells();
+    }
+    explorer.route = hash;
+    explorer.ready = true;
+  }
+
+  const run = D.run;
+  $("title").textContent = `redbench explorer: ${run.matrix}`;
+  document.title = `redbench explorer: ${run.matrix}`;
+  $("run-facts").textContent = `${run.cells} cells of the latest run of matrix ${run.matrix}, started ${run.started}, ` +
+    `code ${run.code_version}; store ${run.store}; site built ${run.generated}`;
+  if (D.links.report) {
+    const link = $("report-link");
+    link.href = D.links.report;
+    link.hidden = false;
+  }
+  setUpCells();
+  setUpGroups();
+  window.addEventListener("hashchange", () => { route().catch((e) => explorer.errors.push(String(e))); });
+  route().catch((e) => explorer.errors.push(String(e)));
+})();

@@ -1,0 +1,190 @@
+"""The data of the explorer, from the store alone: JSON-able dicts and lists.
+
+Numbers are the stored ones: metrics as JSON numbers (Python's shortest repr, which reads back to
+the same float64), series as base64 of their little-endian float64 bytes (decoded exactly in the
+page). A non-finite metric becomes ``null`` (shown as "–", never as a number). Strings are stored
+text, which the page only ever sets as text (never as HTML).
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as dt
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from redbench.errors import RedbenchError
+from redbench.problem.instance_names import family_of, split_instance_name
+from redbench.reporting.compare import MATCH, compare, describe
+from redbench.reporting.family_stats import wilson
+from redbench.reporting.results_view import ResultsView
+from redbench.running.metrics import METRIC_COLUMNS, TIMING_COLUMNS, Series
+
+ID_COLUMNS = ("id", "key", "scene", "family", "robot", "method", "params", "label", "repeat", "status", "message",
+              "series", "resolved_params", "method_origin")
+# the metric columns the cell table shows at first (the page lets a user add any other)
+SHOWN_METRICS = ("max_tracking_error_m", "max_orientation_error_rad", "min_clearance_m", "collisions",
+                 "velocity_fluctuation", "velocity_variation", "joint_travel_per_m", "median_step_s")
+HIGHER_IS_BETTER = {"min_clearance_m", "min_dmin_m"}
+# a comparison page lists every change that is not exactly zero, up to this many (regressions always)
+MAX_CHANGES = 20000
+
+
+def number(value) -> float | None:
+    """A finite float, or None for a missing or non-finite value."""
+    if value is None:
+        return None
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def metric_unit(name: str) -> str:
+    """The unit in a metric's name (``_m``, ``_s``, ``_rad``), else the metric docstring's own."""
+    for suffix, unit in (("_m", "m"), ("_s", "s"), ("_rad", "rad")):
+        if name.endswith(suffix):
+            return unit
+    if name == "collisions":
+        return "samples"
+    if name in ("steps", "timed_runs", "final_H"):
+        return ""
+    prismatic = name.endswith("_prismatic")
+    stem = name.removesuffix("_prismatic")
+    base = {"velocity_fluctuation": "{u}/s", "rms_joint_acceleration": "{u}/s²", "max_joint_speed": "{u}/s",
+            "max_joint_step": "{u}", "velocity_variation": "{u}/s", "joint_travel_per_m": "{u}/m"}.get(stem, "")
+    return base.format(u="m" if prismatic else "rad")
+
+
+def metrics_meta() -> list[dict]:
+    return [{"name": m, "unit": metric_unit(m), "better": "higher" if m in HIGHER_IS_BETTER else "lower",
+             "timing": m in TIMING_COLUMNS} for m in METRIC_COLUMNS]
+
+
+def scene_facts(scenes: list[str], with_marks: set[str]) -> dict[str, dict]:
+    """Per scene: its robot, and for the scenes in ``with_marks`` (those with a stored series) the
+    criterion threshold λ (m) and the collision boundary r of ``d_min`` (m: the largest obstacle
+    radius where ``d_min`` is measured from obstacle centres, 0 where from surfaces), read from the
+    scene or family file as it is now. A file that has gone or no longer reads gives ``robot: null``."""
+    from redbench.problem.families import load_family, resolve_family_path
+    from redbench.problem.scene import read_scene
+
+    robots: dict[str, str | None] = {}
+    out: dict[str, dict] = {}
+    for scene in scenes:
+        family = family_of(scene)
+        facts: dict = {"robot": None}
+        try:
+            if scene in with_marks:
+                spec = read_scene(scene)
+                facts["robot"] = spec.robot
+                radius = max((o.centre_offset for o in spec.obstacles if o.criterion), default=0.0)
+                facts.update(lambda_m=spec.criterion.lam, r_m=radius if spec.criterion.dmin == "centre" else 0.0,
+                             dmin=spec.criterion.dmin)
+            elif family != scene:
+                if family not in robots:
+                    robots[family] = load_family(resolve_family_path(family)).robot
+                facts["robot"] = robots[family]
+            else:
+                facts["robot"] = read_scene(scene).robot
+        except RedbenchError:
+            pass
+        out[scene] = facts
+    return out
+
+
+def cells_payload(view: ResultsView) -> tuple[dict, list[tuple[int, str]]]:
+    """The cell table and run facts; and (id, key) of every cell with a stored series."""
+    cells = view.cells
+    keys_with_series = {row[0] for row in view.store.conn.execute("SELECT key FROM cell_series")} \
+        if "cell_series" in view.store.tables else set()
+    if "series" in view.store.tables:
+        keys_with_series |= {row[0] for row in view.store.conn.execute("SELECT DISTINCT key FROM series")}
+    scenes = sorted(cells.scene.unique()) if not cells.empty else []
+    marked = set(cells.scene[cells.key.isin(keys_with_series)]) if not cells.empty else set()
+    facts = scene_facts(scenes, marked)
+    rows, with_series = [], []
+    for i, r in enumerate(cells.itertuples(index=False)):
+        has_series = r.key in keys_with_series
+        if has_series:
+            with_series.append((i, r.key))
+        rows.append([i, r.key, r.scene, family_of(r.scene), facts[r.scene]["robot"], r.method, r.params, r.label,
+                     int(r.repeat), r.status, r.message, has_series, r.resolved_params, r.method_origin,
+                     *(number(getattr(r, m)) for m in METRIC_COLUMNS)])
+    run = view.run
+    payload = {
+        "run": {"matrix": run["matrix"], "started": _iso(run["started"]), "code_version": run["code_version"],
+                "store": str(view.directory / "results.sqlite"), "cells": len(rows),
+                "generated": _iso(dt.datetime.now().timestamp())},
+        "metrics": metrics_meta(),
+        "shown_metrics": list(SHOWN_METRICS),
+        "columns": [*ID_COLUMNS, *METRIC_COLUMNS],
+        "rows": rows,
+        "scenes": {s: f for s, f in facts.items() if s in marked},
+        "groups": group_summaries(cells),
+    }
+    return payload, with_series
+
+
+def group_summaries(cells: pd.DataFrame) -> list[dict]:
+    """Per family (its instances pooled) or hand-made scene, per method and parameter set: cells,
+    ok, success and collision-free rates over the instances with 95 % Wilson intervals, medians of
+    the shown metrics over the ok cells."""
+    if cells.empty:
+        return []
+    marked = cells.assign(group=cells.scene.map(family_of))
+    out = []
+    for (group, label), g in marked.groupby(["group", "label"], sort=True):
+        ok = g[g.status == "ok"]
+        n = int(g.scene.nunique())
+        success = wilson(int(ok.scene.nunique()), n)
+        clear = wilson(int(ok[(ok.min_clearance_m > 0) & (ok.collisions == 0)].scene.nunique()), n)
+        out.append({"group": group, "kind": "family" if split_instance_name(g.scene.iloc[0]) else "scene",
+                    "label": label, "cells": len(g), "instances": n, "ok": len(ok),
+                    "success": [success.k, success.n, number(success.low), number(success.high)],
+                    "collision_free": [clear.k, clear.n, number(clear.low), number(clear.high)],
+                    "medians": {m: number(ok[m].median()) if not ok.empty else None for m in SHOWN_METRICS}})
+    return out
+
+
+def _b64(values: np.ndarray | None) -> str | None:
+    if values is None:
+        return None
+    return base64.b64encode(np.ascontiguousarray(values, dtype="<f8").tobytes()).decode("ascii")
+
+
+def series_payload(series: Series) -> dict:
+    """One cell's stored series: base64 little-endian float64 columns (``q``, ``target``,
+    ``end_point`` row-major, N × joints and N × 3), ``contacts`` as integers."""
+    return {"samples": len(series.t), "joints": int(series.q.shape[1]),
+            **{c: _b64(getattr(series, c)) for c in ("t", "q", "target", "end_point", "d_min", "clearance", "h",
+                                                     "step_s", "orientation_error")},
+            "contacts": [int(c) for c in series.contacts]}
+
+
+def comparison_payload(baseline: Path, directory: Path, threshold: float, timing: bool = False) -> dict:
+    """``redbench compare BASELINE DIRECTORY`` as data: the summary, every regression, the changes
+    that are not exactly zero (at most ``MAX_CHANGES``), the cells only in one store."""
+    result = compare(baseline, directory, threshold=threshold, timing=timing)
+
+    def records(frame: pd.DataFrame) -> list[list]:
+        return [[r.scene, r.method, r.params, int(r.repeat), r.metric,
+                 r.a if r.metric == "status" else number(r.a), r.b if r.metric == "status" else number(r.b),
+                 number(r.change), bool(r.regression)] for r in frame.itertuples(index=False)]
+
+    changed = result.changes[(result.changes.metric == "status") | (result.changes.a != result.changes.b)]
+    return {"a": str(baseline), "b": str(directory), "threshold": threshold, "timing": timing,
+            "summary": describe(result, threshold).splitlines()[0],
+            "columns": [*MATCH, "metric", "a", "b", "change", "regression"],
+            "regressions": records(result.regressions),
+            "changes": records(changed.head(MAX_CHANGES)), "changes_total": len(changed),
+            "only_a": [[r.scene, r.method, r.params, int(r.repeat)] for r in result.only_a.itertuples(index=False)],
+            "only_b": [[r.scene, r.method, r.params, int(r.repeat)] for r in result.only_b.itertuples(index=False)]}
+
+
+def _iso(timestamp: float | None) -> str | None:
+    return None if timestamp is None else dt.datetime.fromtimestamp(timestamp).isoformat(timespec="seconds")

@@ -1,0 +1,225 @@
+"""The results explorer (``redbench explore``), in a real headless Chromium: the page loads without
+console errors (from a file and from a local HTTP server), filters, opens a cell's plots with the
+stored numbers, flags a planted regression in the comparison view and shows a ``<script>`` payload
+as text. The numbers are checked against the store read by Python, not against the page's own."""
+
+import base64
+import functools
+import http.server
+import json
+import shutil
+import sqlite3
+import threading
+
+import numpy as np
+import pytest
+
+from redbench.cli import main
+from redbench.reporting.explorer.payload import series_payload
+from redbench.reporting.explorer.site import build_site, script_data
+from redbench.reporting.report import build_report
+from redbench.running.matrix import load_matrix
+from redbench.running.runner import run_matrix
+from redbench.running.store import Store
+from tests.browser import browser, open_page, wait_ready
+
+MATRIX = """
+name = "explore"
+timing_repeats = 0
+[[groups]]
+scenes = ["paper-s1", "paper-s2"]
+methods = ["stepwise", "gpm"]
+[[groups]]
+scenes = ["planar3r-near-path:4"]
+methods = ["stepwise", "gpm"]
+series = 2
+"""
+PAYLOAD = "<script>window.pwned = 1</script><img src=x onerror=\"window.pwned = 2\">"
+
+
+@pytest.fixture(scope="module")
+def sites(tmp_path_factory):
+    """A store run from a small matrix (two paper scenes, four family instances); B: a copy with one
+    metric made worse by half and a method renamed to a script payload; a site of B against A."""
+    root = tmp_path_factory.mktemp("explore")
+    (root / "m.toml").write_text(MATRIX)
+    a, b = root / "a", root / "b"
+    run_matrix(load_matrix(root / "m.toml"), a, progress=False)
+    shutil.copytree(a, b)
+    with sqlite3.connect(b / "results.sqlite") as conn:
+        key, metrics = conn.execute("SELECT key, metrics FROM cells WHERE scene = 'paper-s2' AND method = 'gpm'"
+                                    ).fetchone()
+        planted = json.loads(metrics)
+        planted["max_tracking_error_m"] *= 1.5
+        conn.execute("UPDATE cells SET metrics = ? WHERE key = ?", (json.dumps(planted), key))
+        conn.execute("UPDATE cells SET method = ?, message = ? WHERE scene = 'planar3r-near-path#3' AND "
+                     "method = 'gpm'", (PAYLOAD, PAYLOAD))
+    build_report(b)
+    index, built = build_site(b, root / "site", baseline=a)
+    return {"a": a, "b": b, "index": index, "built": built, "root": root}
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    with browser() as opened:
+        yield opened
+
+
+def stored_cells(directory) -> list[dict]:
+    store = Store(directory, readonly=True)
+    try:
+        return store.cells(store.latest_run()["id"])
+    finally:
+        store.close()
+
+
+def test_the_page_loads_without_console_errors_from_a_file_and_over_http(sites, chromium):
+    url = sites["index"].as_uri()
+    for view in ("", "#groups/planar3r-near-path", "#compare", "#cell/0"):
+        page, messages = open_page(chromium, url + view)
+        assert messages.errors() == [], view
+        page.close()
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(sites["index"].parent))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        page, messages = open_page(chromium, f"http://127.0.0.1:{server.server_port}/index.html#cell/1")
+        assert page.locator("#plot-distance canvas").count() == 1
+        assert messages.errors() == []
+        page.close()
+    finally:
+        server.shutdown()
+    assert sites["built"]["cells"] == len(stored_cells(sites["b"])) == 12
+
+
+def test_filtering_to_one_method_shows_only_its_rows(sites, chromium):
+    page, messages = open_page(chromium, sites["index"].as_uri())
+    assert page.locator("#cells-table tbody tr").count() == 12
+    page.select_option("#filter-method", "gpm")
+    rows = page.locator("#cells-table tbody tr")
+    methods = rows.evaluate_all("rows => rows.map(r => r.children[1].textContent)")
+    expected = [c for c in stored_cells(sites["b"]) if c["method"] == "gpm"]
+    assert methods == ["gpm"] * len(expected) and len(expected) == 5
+    page.select_option("#filter-group", "planar3r-near-path")
+    assert page.locator("#cells-table tbody tr").count() == 3
+    assert page.locator("#cells-count").text_content().startswith("3 of 12 cells")
+    page.click("#cells-table th[data-column='max_tracking_error_m']")  # sort ascending, then descending
+    page.click("#cells-table th[data-column='max_tracking_error_m']")
+    shown = [float(v) for v in rows.evaluate_all(
+        "rows => rows.map(r => r.querySelector(\"td[data-value]\").getAttribute('data-value'))")]
+    assert shown == sorted(shown, reverse=True)
+    assert messages.errors() == []
+
+
+def test_clicking_a_cell_opens_its_plots_with_the_stored_numbers(sites, chromium):
+    page, messages = open_page(chromium, sites["index"].as_uri())
+    page.select_option("#filter-method", "stepwise")
+    page.fill("#filter-text", "paper-s1")
+    row = page.locator("#cells-table tbody tr")
+    assert row.count() == 1
+    cell_id = row.get_attribute("data-id")
+    row.click()
+    wait_ready(page, f"cell/{cell_id}")
+    cell = next(c for c in stored_cells(sites["b"]) if c["scene"] == "paper-s1" and c["method"] == "stepwise")
+    store = Store(sites["b"], readonly=True)
+    series = store.series(cell["key"])
+    store.close()
+    assert page.locator("[data-fact='key']").text_content() == cell["key"]
+    for name in ("max_tracking_error_m", "min_clearance_m", "velocity_fluctuation"):
+        assert float(page.locator(f"tr[data-metric='{name}'] td[data-value]").get_attribute("data-value")) == \
+            cell["metrics"][name]
+
+    def plotted(plot: str, **where) -> list[dict]:
+        return page.evaluate("([plot, where]) => window.explorer.views[plot].data('values')"
+                             ".filter(r => Object.entries(where).every(([k, v]) => r[k] === v))"
+                             ".map(r => ({...r}))", [plot, where])
+
+    d_min = plotted("distance", quantity="d_min")
+    assert [r["t"] for r in d_min] == list(series.t) and [r["value"] for r in d_min] == list(series.d_min)
+    assert [r["value"] for r in plotted("distance", quantity="clearance")] == list(series.clearance)
+    assert [r["value"] for r in plotted("joints", joint="q2")] == list(series.q[:, 1])
+    error = np.linalg.norm(series.end_point - series.target, axis=1)
+    np.testing.assert_allclose([r["value"] for r in plotted("error")], error, rtol=1e-15, atol=0)
+    velocity = np.diff(series.q[:, 0]) / np.diff(series.t)
+    np.testing.assert_allclose([r["value"] for r in plotted("velocities", joint="q1")], velocity, rtol=1e-12)
+    assert [r["value"] for r in plotted("steps")] == list(series.step_s[1:])
+    rules = page.evaluate("window.explorer.views.distance.data('rules').map(r => ({...r}))")
+    assert sorted(r["value"] for r in rules) == pytest.approx([0.04, 0.045])  # r = 40 mm, λ = 45 mm (paper-s1)
+    assert messages.errors() == []
+
+
+def test_the_comparison_view_flags_the_planted_regression(sites, chromium):
+    page, messages = open_page(chromium, sites["index"].as_uri() + "#compare")
+    flagged = page.locator("#compare-regressions tbody tr.regression")
+    assert flagged.count() == 1
+    texts = flagged.locator("td").all_text_contents()
+    assert texts[0] == "paper-s2/gpm#0" and texts[1] == "max_tracking_error_m" and texts[5] == "REGRESSION"
+    assert "1 regression(s) beyond 5%" in page.locator("#compare-summary").text_content()
+    only = page.locator("#compare-only li").all_text_contents()
+    assert "only in A: planar3r-near-path#3/gpm#0" in only and f"only in B: planar3r-near-path#3/{PAYLOAD}#0" in only
+    assert messages.errors() == []
+
+
+def test_a_script_payload_in_a_method_name_renders_as_text(sites, chromium):
+    text = (sites["index"].parent / "data" / "cells.js").read_text()
+    assert "<script" not in text and "\\u003cscript>" in text
+    page, messages = open_page(chromium, sites["index"].as_uri())
+    page.select_option("#filter-method", PAYLOAD)
+    row = page.locator("#cells-table tbody tr")
+    assert row.count() == 1 and row.locator("td").nth(1).text_content() == PAYLOAD
+    row.click()
+    wait_ready(page, f"cell/{row.get_attribute('data-id')}")
+    assert page.locator("[data-fact='method']").text_content() == PAYLOAD
+    assert page.locator("[data-fact='message']").text_content() == PAYLOAD
+    assert PAYLOAD in page.locator("#cell-title").text_content()
+    assert page.evaluate("window.pwned") is None
+    assert page.locator("main img, main script").count() == 0
+    page.goto(sites["index"].as_uri() + "#compare")
+    wait_ready(page, "compare")
+    assert page.evaluate("window.pwned") is None
+    assert messages.errors() == []
+
+
+def test_series_files_hold_the_stored_floats_bit_for_bit(sites):
+    cell = next(c for c in stored_cells(sites["b"]) if c["scene"] == "paper-s2" and c["method"] == "stepwise")
+    store = Store(sites["b"], readonly=True)
+    series = store.series(cell["key"])
+    store.close()
+    payload = series_payload(series)
+    decoded = np.frombuffer(base64.b64decode(payload["d_min"]), dtype="<f8")
+    assert decoded.tobytes() == series.d_min.astype("<f8").tobytes()
+    assert script_data("X", {"s": "</script>"}) == 'window.X = {"s":"\\u003c/script>"};\n'
+    with pytest.raises(ValueError):
+        script_data("X", {"v": float("nan")})
+
+
+def test_rebuilding_replaces_the_site_and_refuses_a_foreign_folder(sites, tmp_path, capsys):
+    out = tmp_path / "site"
+    build_site(sites["a"], out)
+    stale = out / "data" / "series" / "999.js"
+    stale.write_text("stale")
+    assert main(["explore", str(sites["a"]), "--out", str(out)]) == 0
+    assert not stale.exists() and (out / "data" / "series" / "0.js").is_file()
+    assert "regression" not in capsys.readouterr().out
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("keep")
+    assert main(["explore", str(sites["a"]), "--out", str(foreign)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "is not an explorer site" in err
+    assert [p.name for p in foreign.iterdir()] == ["notes.txt"]
+    assert main(["explore", str(tmp_path / "nowhere")]) == 2
+    assert "no results store" in capsys.readouterr().err
+
+
+def test_the_report_links_to_the_explorer_where_both_exist(sites, tmp_path):
+    c = tmp_path / "c"
+    shutil.copytree(sites["a"], c)
+    md, html = build_report(c)
+    assert "explore/index.html" not in md.read_text()
+    build_site(c)
+    md, html = build_report(c)
+    assert "](explore/index.html)" in md.read_text() and "href='explore/index.html'" in html.read_text()
+    index, _ = build_site(c)
+    data = (index.parent / "data" / "cells.js").read_text()
+    assert json.loads(data.split("=", 1)[1].rstrip().rstrip(";"))["links"]["report"] == "../report.html"
