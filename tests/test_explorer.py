@@ -148,6 +148,29 @@ def test_clicking_a_cell_opens_its_plots_with_the_stored_numbers(sites, chromium
     assert messages.errors() == []
 
 
+def test_two_methods_side_by_side_plot_both_stored_series(sites, chromium):
+    cells = {c["method"]: c for c in stored_cells(sites["b"]) if c["scene"] == "paper-s1"}
+    page, messages = open_page(chromium, sites["index"].as_uri())
+    ids = page.evaluate("""() => { const D = window.REDBENCH, c = (n) => D.columns.indexOf(n);
+        return Object.fromEntries(D.rows.filter(r => r[c('scene')] === 'paper-s1')
+                                        .map(r => [r[c('method')], r[0]])); }""")
+    page.goto(sites["index"].as_uri() + f"#cell/{ids['stepwise']}")
+    wait_ready(page, f"cell/{ids['stepwise']}")
+    page.select_option("#cell-other", str(ids["gpm"]))
+    wait_ready(page, f"cell/{ids['stepwise']}/vs/{ids['gpm']}")
+    store = Store(sites["b"], readonly=True)
+    try:
+        for tag, method in (("A: stepwise {}", "stepwise"), ("B: gpm {}", "gpm")):
+            d_min = page.evaluate("([tag]) => window.explorer.views.distance.data('values')"
+                                  ".filter(r => r.cell === tag && r.quantity === 'd_min').map(r => r.value)", [tag])
+            assert d_min == list(store.series(cells[method]["key"]).d_min)
+            shown = page.locator(f"tr[data-metric='max_tracking_error_m'] td[data-cell='{tag[0]}']")
+            assert float(shown.get_attribute("data-value")) == cells[method]["metrics"]["max_tracking_error_m"]
+    finally:
+        store.close()
+    assert messages.errors() == []
+
+
 def test_the_comparison_view_flags_the_planted_regression(sites, chromium):
     page, messages = open_page(chromium, sites["index"].as_uri() + "#compare")
     flagged = page.locator("#compare-regressions tbody tr.regression")

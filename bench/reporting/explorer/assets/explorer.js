@@ -16,7 +16,8 @@
     metrics: D.shown_metrics.filter((m) => D.rows.some((r) => r[col[m]] !== null)),
   };
   // what tests and users can read back: the Vega views of the open plots, the rows shown
-  const explorer = (window.explorer = { views: {}, shownIds: [], ready: false, route: null, errors: [] });
+  // timings: ms since the navigation started, when the first view was drawn (scripts/explore-timing)
+  const explorer = (window.explorer = { views: {}, shownIds: [], ready: false, route: null, errors: [], timings: {} });
 
   // ---- DOM helpers: text only ----
   function el(tag, attrs, ...children) {
@@ -197,6 +198,7 @@
         x: { field: o.x || "t", type: "quantitative", title: o.xTitle || "t [s]" },
         y: { field: "value", type: "quantitative", title: yTitle, axis: { format: o.format || "~g" } },
         color: o.color ? { field: o.color, type: "nominal", title: null } : { value: "#1f77b4" },
+        strokeDash: o.dash ? { field: o.dash, type: "nominal", title: null } : { value: [1, 0] },
         tooltip: [{ field: o.x || "t", type: "quantitative" }, { field: "value", type: "quantitative", format: ".6~g" }],
       },
     }];
@@ -224,86 +226,118 @@
     const result = await vegaEmbed(div, spec, { actions: false, renderer: "canvas" });
     explorer.views[name] = result.view;
   }
-  async function renderSeries(row, s) {
-    const box = clear($("cell-plots"));
+  // one cell's series as plot records, each tagged with the cell ("A" or "B" when two are shown)
+  function seriesRecords(tag, row, s) {
     const n = s.samples, J = s.joints, t = s.t;
-    const error = [];
+    const out = { error: [], orientation: [], distance: [], criterion: [], joints: [], velocities: [], steps: [] };
     for (let k = 0; k < n; k++) {
       let sum = 0;
       for (let i = 0; i < 3; i++) {
         const d = s.end_point[3 * k + i] - s.target[3 * k + i];
         sum += d * d;
       }
-      error.push({ t: t[k], value: Math.sqrt(sum) });
+      out.error.push({ cell: tag, t: t[k], value: Math.sqrt(sum) });
+      if (s.orientation_error) out.orientation.push({ cell: tag, t: t[k], value: s.orientation_error[k] });
+      out.distance.push({ cell: tag, t: t[k], quantity: "d_min", value: s.d_min[k] });
+      out.distance.push({ cell: tag, t: t[k], quantity: "clearance", value: s.clearance[k] });
+      out.criterion.push({ cell: tag, t: t[k], value: s.h[k] });
+      for (let j = 0; j < J; j++) out.joints.push({ cell: tag, t: t[k], joint: `q${j + 1}`, value: s.q[J * k + j] });
+      if (k + 1 < n) {
+        for (let j = 0; j < J; j++) {
+          out.velocities.push({ cell: tag, t: t[k], joint: `q${j + 1}`,
+            value: (s.q[J * (k + 1) + j] - s.q[J * k + j]) / (t[k + 1] - t[k]) });
+        }
+      }
+      if (k >= 1) out.steps.push({ cell: tag, step: k, value: s.step_s[k] });
     }
-    const plots = [["error", lineSpec("task error ‖p − x‖ (harness FK to the path)", error, "error [m]")]];
-    if (s.orientation_error) {
-      plots.push(["orientation", lineSpec("orientation error ‖log3(R_dᵀR)‖",
-        Array.from(s.orientation_error, (v, k) => ({ t: t[k], value: v })), "error [rad]")]);
-    }
-    const marks = D.scenes[row[col.scene]] || {};
+    return out;
+  }
+  async function renderSeries(entries) {
+    const box = clear($("cell-plots"));
+    const two = entries.length > 1;
+    const records = entries.map(({ tag, row, s }) => seriesRecords(tag, row, s));
+    const all = (name) => records.flatMap((r) => r[name]);
+    // one quantity: colour by cell when two are shown; several: colour by quantity, dashes by cell
+    const single = two ? { color: "cell" } : {};
+    const several = (field) => (two ? { color: field, dash: "cell" } : { color: field });
+    const marks = D.scenes[entries[0].row[col.scene]] || {};
     const rules = [];
     if (typeof marks.lambda_m === "number") rules.push({ value: marks.lambda_m, label: `λ = ${fmt(marks.lambda_m)} m` });
     if (typeof marks.r_m === "number") {
       rules.push({ value: marks.r_m, label: marks.dmin === "centre" ? `r = ${fmt(marks.r_m)} m` : "r = 0 (surface d_min)" });
     }
-    const distance = [];
-    for (let k = 0; k < n; k++) {
-      distance.push({ t: t[k], quantity: "d_min", value: s.d_min[k] });
-      distance.push({ t: t[k], quantity: "clearance", value: s.clearance[k] });
+    const plots = [["error", lineSpec("task error ‖p − x‖ (harness FK to the path)", all("error"), "error [m]", single)]];
+    if (all("orientation").length) {
+      plots.push(["orientation", lineSpec("orientation error ‖log3(R_dᵀR)‖", all("orientation"), "error [rad]", single)]);
     }
-    plots.push(["distance", lineSpec("d_min (criterion) and clearance (coal), λ and r marked", distance, "distance [m]",
-      { color: "quantity", rules })]);
-    plots.push(["criterion", lineSpec("H_v (Eq. 5)", Array.from(s.h, (v, k) => ({ t: t[k], value: v })), "H_v")]);
-    const angles = [];
-    for (let k = 0; k < n; k++) for (let j = 0; j < J; j++) angles.push({ t: t[k], joint: `q${j + 1}`, value: s.q[J * k + j] });
-    plots.push(["joints", lineSpec("joint positions", angles, "q [rad or m]", { color: "joint" })]);
-    const velocities = [];
-    for (let k = 0; k + 1 < n; k++) {
-      for (let j = 0; j < J; j++) {
-        velocities.push({ t: t[k], joint: `q${j + 1}`, value: (s.q[J * (k + 1) + j] - s.q[J * k + j]) / (t[k + 1] - t[k]) });
-      }
-    }
-    plots.push(["velocities", lineSpec("joint velocities (q_{k+1} − q_k)/(t_{k+1} − t_k)", velocities,
-      "q̇ [rad/s or m/s]", { color: "joint", interpolate: "step-after" })]);
-    const steps = [];
-    for (let k = 1; k < n; k++) steps.push({ step: k, value: s.step_s[k] });
-    plots.push(["steps", lineSpec("time per step (the method's own step, stored)", steps, "step time [s]",
-      { x: "step", xTitle: "step", format: "~s" })]);
+    plots.push(["distance", lineSpec("d_min (criterion) and clearance (coal), λ and r marked", all("distance"),
+      "distance [m]", { ...several("quantity"), rules })]);
+    plots.push(["criterion", lineSpec("H_v (Eq. 5)", all("criterion"), "H_v", single)]);
+    plots.push(["joints", lineSpec("joint positions", all("joints"), "q [rad or m]", several("joint"))]);
+    plots.push(["velocities", lineSpec("joint velocities (q_{k+1} − q_k)/(t_{k+1} − t_k)", all("velocities"),
+      "q̇ [rad/s or m/s]", { ...several("joint"), interpolate: "step-after" })]);
+    plots.push(["steps", lineSpec("time per step (the method's own step, stored)", all("steps"), "step time [s]",
+      { ...single, x: "step", xTitle: "step", format: "~s" })]);
     for (const [name, spec] of plots) await plot(box, name, spec);
   }
-  async function renderCell(id) {
-    const row = D.rows[id];
+  // a cell's page; with ``otherId``, a second cell of the same scene beside it (columns A and B, both
+  // series in the same plots)
+  async function renderCell(id, otherId) {
     explorer.views = {};
     clear($("cell-plots"));
-    if (!row) {
-      $("cell-title").textContent = `no cell ${id}`;
+    const row = D.rows[id];
+    const other = otherId === undefined ? undefined : D.rows[otherId];
+    if (!row || other === undefined && otherId !== undefined) {
+      $("cell-title").textContent = `no cell ${otherId === undefined || !row ? id : otherId}`;
       return;
     }
-    $("cell-title").textContent = cellLabel(row[col.scene], row[col.method], row[col.params], row[col.repeat]);
+    const rows = other ? [row, other] : [row];
+    const label = (r) => cellLabel(r[col.scene], r[col.method], r[col.params], r[col.repeat]);
+    $("cell-title").textContent = other ? `A: ${label(row)}  B: ${label(other)}` : label(row);
+    const beside = $("cell-other");
+    options(beside, [], "none");
+    for (const r of D.rows) {
+      if (r[col.scene] === row[col.scene] && r[col.id] !== row[col.id]) {
+        beside.append(el("option", { value: r[col.id] }, `${r[col.method]} ${r[col.params]} #${r[col.repeat]}`));
+      }
+    }
+    beside.value = other ? String(other[col.id]) : "";
     const facts = clear($("cell-facts"));
     for (const c of ["scene", "family", "robot", "method", "params", "repeat", "status", "message", "resolved_params",
       "method_origin", "key"]) {
-      facts.append(el("dt", null, c), el("dd", { "data-fact": c }, row[col[c]] === null ? "–" : row[col[c]]));
+      rows.forEach((r, i) => {
+        facts.append(el("dt", null, other ? `${c} (${"AB"[i]})` : c),
+          el("dd", { "data-fact": c, "data-cell": "AB"[i] }, r[col[c]] === null ? "–" : r[col[c]]));
+      });
     }
-    const body = clear($("cell-metrics").tBodies[0]);
+    const table = $("cell-metrics");
+    clear(table.tHead).append(el("tr", null, el("th", null, "metric"), el("th", null, "unit"),
+      rows.map((r, i) => el("th", null, other ? `stored value (${"AB"[i]})` : "stored value"))));
+    const body = clear(table.tBodies[0]);
     for (const m of D.metrics) {
-      const v = row[col[m.name]];
-      if (v === null) continue;
+      const values = rows.map((r) => r[col[m.name]]);
+      if (values.every((v) => v === null)) continue;
       body.append(el("tr", { "data-metric": m.name }, el("td", null, m.name), el("td", null, m.unit),
-        el("td", { class: "num", "data-value": v, title: String(v) }, fmt(v))));
+        values.map((v, i) => el("td", { class: "num", "data-value": v, "data-cell": "AB"[i], title: v === null ? null : String(v) },
+          fmt(v)))));
     }
     const note = $("cell-series-note");
-    if (!row[col.series]) {
-      note.textContent = row[col.status] === "ok"
-        ? "No series stored for this cell (the matrix keeps series for some cells of a family only)."
-        : "No series: the cell did not finish ok.";
-      return;
+    const missing = rows.filter((r) => !r[col.series]);
+    if (missing.length) {
+      note.textContent = missing.map((r) => `${label(r)}: ` + (r[col.status] === "ok"
+        ? "no series stored (the matrix keeps series for some cells of a family only)."
+        : "no series, the cell did not finish ok.")).join(" ");
+      if (missing.length === rows.length) return;
+    } else {
+      note.textContent = "Series as stored by the harness (SI units).";
     }
-    note.textContent = "Series as stored by the harness (SI units).";
     try {
-      const s = decode(await loadSeries(id));
-      await renderSeries(row, s);
+      const entries = [];
+      for (const [i, r] of rows.entries()) {
+        if (r[col.series]) entries.push({ tag: other ? `${"AB"[i]}: ${r[col.method]} ${r[col.params]}` : "", row: r,
+          s: decode(await loadSeries(r[col.id])) });
+      }
+      await renderSeries(entries);
     } catch (err) {
       note.textContent = `The series could not be shown: ${err.message}`;
     }
@@ -409,7 +443,8 @@
     explorer.route = null;
     if (hash.startsWith("cell/")) {
       show("cell");
-      await renderCell(Number(hash.slice(5)));
+      const [id, other] = hash.slice(5).split("/vs/");
+      await renderCell(Number(id), other === undefined ? undefined : Number(other));
     } else if (hash.startsWith("groups")) {
       show("groups");
       await renderGroup(hash.slice(7));
@@ -421,6 +456,7 @@
       renderCells();
     }
     explorer.route = hash;
+    if (explorer.timings.firstView === undefined) explorer.timings.firstView = performance.now();
     explorer.ready = true;
   }
 
@@ -436,6 +472,10 @@
   }
   setUpCells();
   setUpGroups();
+  $("cell-other").addEventListener("input", (e) => {
+    const id = decodeURIComponent(location.hash.slice(1)).slice(5).split("/vs/")[0];
+    location.hash = e.target.value === "" ? `#cell/${id}` : `#cell/${id}/vs/${e.target.value}`;
+  });
   window.addEventListener("hashchange", () => { route().catch((e) => explorer.errors.push(String(e))); });
   route().catch((e) => explorer.errors.push(String(e)));
 })();
