@@ -22,6 +22,7 @@ from redbench.running.matrix import load_matrix
 from redbench.running.runner import run_matrix
 from redbench.running.store import Store
 from tests.browser import browser, open_page, wait_ready
+from tests.synthetic import plant_regression
 
 MATRIX = """
 name = "explore"
@@ -46,12 +47,8 @@ def sites(tmp_path_factory):
     a, b = root / "a", root / "b"
     run_matrix(load_matrix(root / "m.toml"), a, progress=False)
     shutil.copytree(a, b)
+    plant_regression(b, "paper-s2", "gpm", "max_tracking_error_m", 1.5)
     with sqlite3.connect(b / "results.sqlite") as conn:
-        key, metrics = conn.execute("SELECT key, metrics FROM cells WHERE scene = 'paper-s2' AND method = 'gpm'"
-                                    ).fetchone()
-        planted = json.loads(metrics)
-        planted["max_tracking_error_m"] *= 1.5
-        conn.execute("UPDATE cells SET metrics = ? WHERE key = ?", (json.dumps(planted), key))
         conn.execute("UPDATE cells SET method = ?, message = ? WHERE scene = 'planar3r-near-path#3' AND "
                      "method = 'gpm'", (PAYLOAD, PAYLOAD))
     build_report(b)

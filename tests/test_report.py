@@ -1,4 +1,3 @@
-import json
 import math
 import re
 import shutil
@@ -17,7 +16,7 @@ from redbench.running.export import export
 from redbench.running.matrix import load_matrix
 from redbench.running.metrics import TIMING_COLUMNS
 from redbench.running.runner import run_matrix
-from tests.synthetic import claims_of, make_series, write_store
+from tests.synthetic import claims_of, make_series, plant_regression, write_store
 
 RAMP = np.linspace(0, 1, 11)[:, None] * np.array([[0.1, 0.2, 0.3]])
 
@@ -86,12 +85,8 @@ def small_store(tmp_path_factory):
 def test_compare_flags_a_planted_regression(small_store, tmp_path):
     a, b = small_store / "a", tmp_path / "b"
     shutil.copytree(a, b)
+    plant_regression(b, "paper-s2", "gpm", "max_tracking_error_m", 1.5)
     with sqlite3.connect(b / "results.sqlite") as conn:
-        key, metrics = conn.execute("SELECT key, metrics FROM cells WHERE scene = 'paper-s2' AND method = 'gpm'"
-                                    ).fetchone()
-        planted = json.loads(metrics)
-        planted["max_tracking_error_m"] *= 1.5
-        conn.execute("UPDATE cells SET metrics = ? WHERE key = ?", (json.dumps(planted), key))
         conn.execute("DELETE FROM cells WHERE scene = 'paper-s1' AND method = 'gpm'")
     result = compare(a, b)
     assert list(zip(result.regressions.scene, result.regressions.method, result.regressions.metric)) == [
