@@ -123,8 +123,8 @@ def test_clicking_a_cell_opens_its_plots_with_the_stored_numbers(sites, chromium
     store.close()
     assert page.locator("[data-fact='key']").text_content() == cell["key"]
     for name in ("max_tracking_error_m", "min_clearance_m", "velocity_fluctuation"):
-        assert float(page.locator(f"tr[data-metric='{name}'] td[data-value]").get_attribute("data-value")) == \
-            cell["metrics"][name]
+        shown = page.locator(f"#cell-metrics tr[data-metric='{name}'] td[data-value]").get_attribute("data-value")
+        assert float(shown) == cell["metrics"][name]
 
     def plotted(plot: str, **where) -> list[dict]:
         return page.evaluate("([plot, where]) => window.explorer.views[plot].data('values')"
@@ -161,7 +161,7 @@ def test_two_methods_side_by_side_plot_both_stored_series(sites, chromium):
             d_min = page.evaluate("([tag]) => window.explorer.views.distance.data('values')"
                                   ".filter(r => r.cell === tag && r.quantity === 'd_min').map(r => r.value)", [tag])
             assert d_min == list(store.series(cells[method]["key"]).d_min)
-            shown = page.locator(f"tr[data-metric='max_tracking_error_m'] td[data-cell='{tag[0]}']")
+            shown = page.locator(f"#cell-metrics tr[data-metric='max_tracking_error_m'] td[data-cell='{tag[0]}']")
             assert float(shown.get_attribute("data-value")) == cells[method]["metrics"]["max_tracking_error_m"]
     finally:
         store.close()
@@ -175,6 +175,15 @@ def test_the_comparison_view_flags_the_planted_regression(sites, chromium):
     texts = flagged.locator("td").all_text_contents()
     assert texts[0] == "paper-s2/gpm#0" and texts[1] == "max_tracking_error_m" and texts[5] == "REGRESSION"
     assert "1 regression(s) beyond 5%" in page.locator("#compare-summary").text_content()
+    flagged.click()  # opens the cell of B, with the planted figure
+    wait_ready(page, f"cell/{flagged.get_attribute('data-id')}")
+    cell = next(c for c in stored_cells(sites["b"]) if c["scene"] == "paper-s2" and c["method"] == "gpm")
+    assert page.locator("[data-fact='key']").text_content() == cell["key"]
+    planted = page.locator("#cell-metrics tr[data-metric='max_tracking_error_m'] td[data-value]"
+                           ).get_attribute("data-value")
+    assert float(planted) == cell["metrics"]["max_tracking_error_m"]
+    page.go_back()
+    wait_ready(page, "compare")
     only = page.locator("#compare-only li").all_text_contents()
     assert "only in A: planar3r-near-path#3/gpm#0" in only and f"only in B: planar3r-near-path#3/{PAYLOAD}#0" in only
     assert messages.errors() == []

@@ -408,11 +408,15 @@
     }
     $("compare-summary").textContent = `${C.summary} (A: ${C.a}, B: ${C.b}; threshold ${C.threshold})`;
     const columns = ["cell", "metric", "A", "B", "change", ""];
+    // B is this site's store: a compared cell opens its page here
+    const idOf = new Map(D.rows.map((r) => [JSON.stringify([r[col.scene], r[col.method], r[col.params], r[col.repeat]]), r[col.id]]));
     const fill = (table, rows) => {
       clear(table.tHead).append(el("tr", null, columns.map((c) => el("th", null, c))));
       const body = clear(table.tBodies[0]);
       for (const [scene, method, params, repeat, metric, a, b, change, regression] of rows) {
-        body.append(el("tr", { class: regression ? "regression" : null, "data-metric": metric },
+        const id = idOf.get(JSON.stringify([scene, method, params, repeat]));
+        body.append(el("tr", { class: regression ? "regression" : null, "data-metric": metric, "data-id": id,
+          title: id === undefined ? null : "open this cell (B)", onclick: id === undefined ? null : () => { location.hash = `#cell/${id}`; } },
           el("td", null, cellLabel(scene, method, params, repeat)), el("td", null, metric),
           el("td", { class: "num", "data-value": a }, fmt(a)), el("td", { class: "num", "data-value": b }, fmt(b)),
           el("td", { class: "num" }, change === null ? "–" : `${(100 * change).toFixed(1)} %`),
