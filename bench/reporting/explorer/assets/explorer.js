@@ -302,13 +302,13 @@
       }
     }
     beside.value = other ? String(other[col.id]) : "";
-    const facts = clear($("cell-facts"));
+    const facts = $("cell-facts");
+    clear(facts.tHead).append(el("tr", null, el("th", null, "fact"), rows.map((r, i) => el("th", null, other ? "AB"[i] : "value"))));
+    const factRows = clear(facts.tBodies[0]);
     for (const c of ["scene", "family", "robot", "method", "params", "repeat", "status", "message", "resolved_params",
       "method_origin", "key"]) {
-      rows.forEach((r, i) => {
-        facts.append(el("dt", null, other ? `${c} (${"AB"[i]})` : c),
-          el("dd", { "data-fact": c, "data-cell": "AB"[i] }, r[col[c]] === null ? "–" : r[col[c]]));
-      });
+      factRows.append(el("tr", null, el("th", null, c), rows.map((r, i) =>
+        el("td", { "data-fact": c, "data-cell": "AB"[i] }, r[col[c]] === null ? "–" : r[col[c]]))));
     }
     const table = $("cell-metrics");
     clear(table.tHead).append(el("tr", null, el("th", null, "metric"), el("th", null, "unit"),
