@@ -102,3 +102,36 @@ def test_criterion_value_follows_eq5():
     assert crit.value(0.040) == pytest.approx(25.0)
     assert crit.value(0.046) == 0.0
     assert crit.derivative(0.040) == pytest.approx(2 * (40 - 45) * 1000)  # per m
+
+
+def test_boxes_are_their_own_size_in_this_process():
+    """coal's Box support inflation (a process-wide static, coal#894) is pinned to 1 on import."""
+    from redbench.problem.coal_state import box_support_is_exact
+
+    assert box_support_is_exact()
+
+
+ORDER_SCRIPT = """
+import sys
+import numpy as np
+import redbench
+from redbench.method.registry import make_method
+for scene in sys.argv[1:-1]:  # the cells a worker ran before: their problems, with their box queries
+    redbench.load_problem(scene)
+problem = redbench.load_problem("ur5-rail-window")
+np.save(sys.argv[-1], redbench.simulate(problem, make_method("stepwise", problem)).q)
+"""
+
+
+def test_a_cells_numbers_do_not_depend_on_the_cells_before_it(tmp_path):
+    """The window scene's box queries, run first, once changed every later box distance of the process
+    by ~1e-11 m and the UR5 trajectory by 3e-10 rad; now the two orders give the same bits."""
+    import subprocess
+    import sys
+
+    runs = {}
+    for name, before in (("alone", []), ("after", ["window", "panda-shelf"])):
+        out = tmp_path / f"{name}.npy"
+        subprocess.run([sys.executable, "-c", ORDER_SCRIPT, *before, str(out)], check=True)
+        runs[name] = np.load(out)
+    assert runs["alone"].tobytes() == runs["after"].tobytes()

@@ -20,6 +20,11 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from redbench.problem.coal_state import pin_box_support_inflation
+
+# before any distance of the process: boxes at their own size whatever ran first (coal_state)
+pin_box_support_inflation()
+
 
 class PairDistance(NamedTuple):
     """One robot–obstacle pair at a configuration (m, world frame)."""
