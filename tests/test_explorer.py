@@ -189,6 +189,32 @@ def test_the_comparison_view_flags_the_planted_regression(sites, chromium):
     assert messages.errors() == []
 
 
+def test_a_cell_beside_itself_in_the_baseline_run(sites, chromium):
+    """Two runs side by side: the planted cell of B with the same cell of A, both series plotted and
+    the metrics of each store in its column."""
+    cell = {name: next(c for c in stored_cells(sites[name]) if c["scene"] == "paper-s2" and c["method"] == "gpm")
+            for name in ("a", "b")}
+    page, messages = open_page(chromium, sites["index"].as_uri())
+    cell_id = page.evaluate("""() => { const D = window.REDBENCH, c = (n) => D.columns.indexOf(n);
+        return D.rows.find(r => r[c('scene')] === 'paper-s2' && r[c('method')] === 'gpm')[0]; }""")
+    page.goto(sites["index"].as_uri() + f"#cell/{cell_id}")
+    wait_ready(page, f"cell/{cell_id}")
+    page.select_option("#cell-other", "baseline")
+    wait_ready(page, f"cell/{cell_id}/vs/baseline")
+    for tag, name in (("A (baseline)", "a"), ("B (this store)", "b")):
+        shown = page.locator(f"#cell-metrics tr[data-metric='max_tracking_error_m'] td[data-cell='{tag[0]}']")
+        assert float(shown.get_attribute("data-value")) == cell[name]["metrics"]["max_tracking_error_m"]
+        assert page.locator(f"#cell-facts td[data-fact='key'][data-cell='{tag[0]}']").text_content() == \
+            cell[name]["key"]
+        store = Store(sites[name], readonly=True)
+        stored = store.series(cell[name]["key"])
+        store.close()
+        d_min = page.evaluate("([tag]) => window.explorer.views.distance.data('values')"
+                              ".filter(r => r.cell === tag && r.quantity === 'd_min').map(r => r.value)", [tag])
+        assert d_min == list(stored.d_min)
+    assert messages.errors() == []
+
+
 def test_a_script_payload_in_a_method_name_renders_as_text(sites, chromium):
     text = (sites["index"].parent / "data" / "cells.js").read_text()
     assert "<script" not in text and "\\u003cscript>" in text

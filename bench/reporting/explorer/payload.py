@@ -166,6 +166,30 @@ def series_payload(series: Series) -> dict:
             "contacts": [int(c) for c in series.contacts]}
 
 
+def baseline_cells(baseline: Path, rows: list[list]) -> list[tuple[int, dict]]:
+    """For each cell of ``rows`` (the cell table) that the baseline store's latest run also has
+    (matched on scene, method, parameters, repeat, as ``compare`` does): its id here and the
+    baseline cell's key, status, message, provenance and metrics."""
+    from redbench.running.store import Store
+
+    store = Store(baseline, readonly=True)
+    try:
+        latest = store.latest_run()
+        found = {(c["scene"], c["method"], c["params"], c["repeat"]): c
+                 for c in store.cells(None if latest is None else latest["id"])}
+    finally:
+        store.close()
+    i = {c: ID_COLUMNS.index(c) for c in ("id", "scene", "method", "params", "repeat")}
+    out = []
+    for row in rows:
+        cell = found.get((row[i["scene"]], row[i["method"]], row[i["params"]], row[i["repeat"]]))
+        if cell is not None:
+            out.append((row[i["id"]], {
+                **{c: cell[c] for c in ("key", "status", "message", "resolved_params", "method_origin")},
+                "metrics": {m: number(cell["metrics"].get(m)) for m in METRIC_COLUMNS}}))
+    return out
+
+
 def comparison_payload(baseline: Path, directory: Path, threshold: float, timing: bool = False) -> dict:
     """``redbench compare BASELINE DIRECTORY`` as data: the summary, every regression, the changes
     that are not exactly zero (at most ``MAX_CHANGES``), the cells only in one store."""

@@ -6,7 +6,9 @@ Layout of ``SITE`` (default ``DIR/explore``)::
     assets/               explorer.js, explorer.css, vega.js (Vega, Vega-Lite and Vega-Embed)
     data/cells.js         window.REDBENCH = {...}: run facts, the cell table, summaries per group
     data/compare.js       window.REDBENCH_COMPARE = {...} or null (``--baseline`` not given)
-    data/series/<id>.js   REDBENCH_SERIES(id, {...}): one cell's stored series, loaded when opened
+    data/series/<id>.js   REDBENCH_SERIES("series/<id>", {...}): one cell's stored series, loaded when opened
+    data/baseline/<id>.js REDBENCH_SERIES("baseline/<id>", {cell, series}): with ``--baseline``, the
+                          baseline store's cell matched to cell <id> (its metrics, and its series or null)
 
 Data files are JavaScript, not JSON fetched by the page: a browser reads a ``<script src>`` from a
 ``file://`` page, where ``fetch`` is refused. The site is built in a new folder next to ``SITE`` and
@@ -23,18 +25,23 @@ from importlib import resources
 from pathlib import Path
 
 from redbench.errors import RedbenchError
-from redbench.reporting.explorer.payload import cells_payload, comparison_payload, series_payload
+from redbench.reporting.explorer.payload import baseline_cells, cells_payload, comparison_payload, series_payload
 from redbench.reporting.results_view import ResultsView
+from redbench.running.store import Store
 
 ASSETS = ("index.html", "explorer.js", "explorer.css")
 MARKER = "data/cells.js"  # a folder with this file is a site this command may replace
 
 
+def script_json(value) -> str:
+    """``value`` as JSON for a script, with ``<`` written ``\\u003c`` (a ``</script>`` in a stored string
+    can never end a script element) and no NaN/Infinity (not JSON: ``ValueError``)."""
+    return json.dumps(value, ensure_ascii=True, allow_nan=False, separators=(",", ":")).replace("<", "\\u003c")
+
+
 def script_data(variable: str, value) -> str:
-    """``window.<variable> = <JSON>;`` with ``<`` written ``\\u003c`` (a ``</script>`` in a stored
-    string can never end a script element) and no NaN/Infinity (not JSON)."""
-    text = json.dumps(value, ensure_ascii=True, allow_nan=False, separators=(",", ":")).replace("<", "\\u003c")
-    return f"window.{variable} = {text};\n"
+    """``window.<variable> = <JSON>;`` (see :func:`script_json`)."""
+    return f"window.{variable} = {script_json(value)};\n"
 
 
 def vega_bundle() -> str:
@@ -43,6 +50,11 @@ def vega_bundle() -> str:
     import vl_convert
 
     return vl_convert.javascript_bundle()
+
+
+def _write_series(build: Path, name: str, value: dict) -> None:
+    """``data/<name>.js``: ``REDBENCH_SERIES("<name>", <JSON>);`` (see :func:`script_json`)."""
+    (build / "data" / f"{name}.js").write_text(f"REDBENCH_SERIES({json.dumps(name)}, {script_json(value)});\n")
 
 
 def _check_target(out: Path) -> None:
@@ -64,11 +76,14 @@ def build_site(directory: str | Path, out: str | Path | None = None, baseline: s
         report = directory / "report.html"
         payload["links"] = {"report": os.path.relpath(report, out) if report.is_file() else None}
         compare = comparison_payload(Path(baseline), directory, threshold) if baseline else None
+        matched = baseline_cells(Path(baseline), payload["rows"]) if baseline else []
+        payload["baseline"] = [cell_id for cell_id, _ in matched]
         out.parent.mkdir(parents=True, exist_ok=True)
         build = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
         try:
             (build / "assets").mkdir()
             (build / "data" / "series").mkdir(parents=True)
+            (build / "data" / "baseline").mkdir()
             folder = resources.files("redbench.reporting.explorer") / "assets"
             for name in ASSETS:
                 target = build / (name if name == "index.html" else f"assets/{name}")
@@ -77,9 +92,16 @@ def build_site(directory: str | Path, out: str | Path | None = None, baseline: s
             (build / "data" / "cells.js").write_text(script_data("REDBENCH", payload))
             (build / "data" / "compare.js").write_text(script_data("REDBENCH_COMPARE", compare))
             for cell_id, key in with_series:
-                series = view.store.series(key)
-                text = json.dumps(series_payload(series), separators=(",", ":"), allow_nan=False)
-                (build / "data" / "series" / f"{cell_id}.js").write_text(f"REDBENCH_SERIES({cell_id}, {text});\n")
+                _write_series(build, f"series/{cell_id}", series_payload(view.store.series(key)))
+            if matched:
+                before = Store(baseline, readonly=True)
+                try:
+                    for cell_id, cell in matched:
+                        series = before.series(cell["key"])
+                        _write_series(build, f"baseline/{cell_id}",
+                                      {"cell": cell, "series": None if series is None else series_payload(series)})
+                finally:
+                    before.close()
             if out.exists():
                 shutil.rmtree(out)
             os.replace(build, out)

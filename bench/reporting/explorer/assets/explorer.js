@@ -154,22 +154,36 @@
   }
 
   // ---- one cell: facts, metrics, series plots ----
+  // series files: data/series/ID.js (this store) and data/baseline/ID.js (the baseline store's cell
+  // matched to cell ID), each calling REDBENCH_SERIES(name, data) when loaded
   const pending = {};
   const seriesCache = {};
-  window.REDBENCH_SERIES = function (id, data) {
-    seriesCache[id] = data;
-    if (pending[id]) pending[id].resolve(data);
+  window.REDBENCH_SERIES = function (name, data) {
+    seriesCache[name] = data;
+    if (pending[name]) pending[name].resolve(data);
   };
-  function loadSeries(id) {
-    if (seriesCache[id]) return Promise.resolve(seriesCache[id]);
-    if (pending[id]) return pending[id].promise;
+  function loadSeries(name) {
+    if (seriesCache[name]) return Promise.resolve(seriesCache[name]);
+    if (pending[name]) return pending[name].promise;
     let resolve, reject;
     const promise = new Promise((a, b) => { resolve = a; reject = b; });
-    pending[id] = { promise, resolve };
-    const script = el("script", { src: `data/series/${id}.js` });
-    script.addEventListener("error", () => { delete pending[id]; reject(new Error(`data/series/${id}.js is missing`)); });
+    pending[name] = { promise, resolve };
+    const script = el("script", { src: `data/${name}.js` });
+    script.addEventListener("error", () => { delete pending[name]; reject(new Error(`data/${name}.js is missing`)); });
     document.head.append(script);
     return promise;
+  }
+  const baselineIds = new Set(D.baseline || []);
+  // the baseline store's cell matched to row ``row``: the row with A's own key, status, message,
+  // provenance and metrics (scene, method, parameters and repeat are the match)
+  async function baselineRow(row) {
+    const data = await loadSeries(`baseline/${row[col.id]}`);
+    const out = row.slice();
+    for (const c of ["key", "status", "message", "resolved_params", "method_origin"]) out[col[c]] = data.cell[c];
+    for (const m of D.metrics) out[col[m.name]] = data.cell.metrics[m.name] ?? null;
+    out[col.series] = false;
+    out.seriesName = data.series ? `baseline/${row[col.id]}` : null;
+    return out;
   }
   function f64(b64) {
     if (b64 === null || b64 === undefined) return null;
@@ -286,24 +300,36 @@
     explorer.views = {};
     clear($("cell-plots"));
     const row = D.rows[id];
-    const other = otherId === undefined ? undefined : D.rows[otherId];
-    if (!row || other === undefined && otherId !== undefined) {
+    const withBaseline = otherId === "baseline" && row !== undefined && baselineIds.has(row[col.id]);
+    let other = otherId === undefined || otherId === "baseline" ? undefined : D.rows[otherId];
+    if (!row || (other === undefined && otherId !== undefined && !withBaseline)) {
       $("cell-title").textContent = `no cell ${otherId === undefined || !row ? id : otherId}`;
       return;
     }
-    const rows = other ? [row, other] : [row];
     const label = (r) => cellLabel(r[col.scene], r[col.method], r[col.params], r[col.repeat]);
-    $("cell-title").textContent = other ? `A: ${label(row)}  B: ${label(other)}` : label(row);
+    // columns A and B: another cell of this store beside this one, or the baseline run's A beside this B
+    let rows, names;
+    if (withBaseline) {
+      other = await baselineRow(row);
+      rows = [other, row];
+      names = ["A (baseline)", "B (this store)"];
+      $("cell-title").textContent = `${label(row)}: the baseline run (A) and this store (B)`;
+    } else {
+      rows = other ? [row, other] : [row];
+      names = ["A", "B"];
+      $("cell-title").textContent = other ? `A: ${label(row)}  B: ${label(other)}` : label(row);
+    }
     const beside = $("cell-other");
     options(beside, [], "none");
+    if (baselineIds.has(row[col.id])) beside.append(el("option", { value: "baseline" }, "this cell in the baseline run (A)"));
     for (const r of D.rows) {
       if (r[col.scene] === row[col.scene] && r[col.id] !== row[col.id]) {
         beside.append(el("option", { value: r[col.id] }, `${r[col.method]} ${r[col.params]} #${r[col.repeat]}`));
       }
     }
-    beside.value = other ? String(other[col.id]) : "";
+    beside.value = withBaseline ? "baseline" : other ? String(other[col.id]) : "";
     const facts = $("cell-facts");
-    clear(facts.tHead).append(el("tr", null, el("th", null, "fact"), rows.map((r, i) => el("th", null, other ? "AB"[i] : "value"))));
+    clear(facts.tHead).append(el("tr", null, el("th", null, "fact"), rows.map((r, i) => el("th", null, other ? names[i] : "value"))));
     const factRows = clear(facts.tBodies[0]);
     for (const c of ["scene", "family", "robot", "method", "params", "repeat", "status", "message", "resolved_params",
       "method_origin", "key"]) {
@@ -312,7 +338,7 @@
     }
     const table = $("cell-metrics");
     clear(table.tHead).append(el("tr", null, el("th", null, "metric"), el("th", null, "unit"),
-      rows.map((r, i) => el("th", null, other ? `stored value (${"AB"[i]})` : "stored value"))));
+      rows.map((r, i) => el("th", null, other ? `stored value (${names[i]})` : "stored value"))));
     const body = clear(table.tBodies[0]);
     for (const m of D.metrics) {
       const values = rows.map((r) => r[col[m.name]]);
@@ -322,7 +348,7 @@
           fmt(v)))));
     }
     const note = $("cell-series-note");
-    const missing = rows.filter((r) => !r[col.series]);
+    const missing = rows.filter((r) => !r[col.series] && !r.seriesName);
     if (missing.length) {
       note.textContent = missing.map((r) => `${label(r)}: ` + (r[col.status] === "ok"
         ? "no series stored (the matrix keeps series for some cells of a family only)."
@@ -334,8 +360,11 @@
     try {
       const entries = [];
       for (const [i, r] of rows.entries()) {
-        if (r[col.series]) entries.push({ tag: other ? `${"AB"[i]}: ${r[col.method]} ${r[col.params]}` : "", row: r,
-          s: decode(await loadSeries(r[col.id])) });
+        const name = r.seriesName || (r[col.series] ? `series/${r[col.id]}` : null);
+        if (name === null) continue;
+        const tag = !other ? "" : withBaseline ? names[i] : `${names[i]}: ${r[col.method]} ${r[col.params]}`;
+        const data = await loadSeries(name);
+        entries.push({ tag, row: r, s: decode(r.seriesName ? data.series : data) });
       }
       await renderSeries(entries);
     } catch (err) {
@@ -448,7 +477,8 @@
     if (hash.startsWith("cell/")) {
       show("cell");
       const [id, other] = hash.slice(5).split("/vs/");
-      await renderCell(Number(id), other === undefined ? undefined : Number(other));
+      const against = other === undefined ? undefined : other === "baseline" ? "baseline" : Number(other);
+      await renderCell(Number(id), against);
     } else if (hash.startsWith("groups")) {
       show("groups");
       await renderGroup(hash.slice(7));
