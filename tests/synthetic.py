@@ -48,14 +48,15 @@ def write_store(directory, cells: list[tuple[str, str, dict, Series | None, str]
 
 
 def plant_regression(directory, scene: str, method: str, metric: str, factor: float) -> None:
-    """Multiply one stored metric of the cell ``scene`` × ``method`` by ``factor`` (a regression
-    planted in a copy of a store, for comparisons to find)."""
+    """Multiply one stored metric of the latest run's cell ``scene`` × ``method`` by ``factor`` (a
+    regression planted in a copy of a store, for comparisons to find)."""
     import json
     import sqlite3
 
     with sqlite3.connect(Path(directory) / "results.sqlite") as conn:
-        key, metrics = conn.execute("SELECT key, metrics FROM cells WHERE scene = ? AND method = ?",
-                                    (scene, method)).fetchone()
+        key, metrics = conn.execute(
+            "SELECT key, metrics FROM cells WHERE scene = ? AND method = ? AND key IN (SELECT key FROM run_cells "
+            "WHERE run_id = (SELECT MAX(id) FROM runs))", (scene, method)).fetchone()
         planted = json.loads(metrics)
         planted[metric] *= factor
         conn.execute("UPDATE cells SET metrics = ? WHERE key = ?", (json.dumps(planted), key))
