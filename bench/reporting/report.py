@@ -195,7 +195,8 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
         doc.add(header_table(view, cells))
         if (directory / EXPLORER).is_file():
             doc.add(Link("The results explorer of this store (filters, sorting, every cell's series plotted, "
-                         "distributions per family or scene): built by redbench explore", EXPLORER))
+                         f"distributions per family or scene): {EXPLORER}, written by redbench explore DIR (run it "
+                         "again where a copy of this folder has none)", EXPLORER))
 
         doc.add(Heading("The paper's claims"))
         claims = evaluate_claims(view)
