@@ -154,6 +154,14 @@ class Store:
                          "diagnostics": diagnostics or ""})
         return sorted(rows, key=lambda r: (r["scene"], r["method"], r["params"], r["repeat"]))
 
+    def series_keys(self) -> set[str]:
+        """The keys of every cell with a stored series (either table)."""
+        keys: set[str] = set()
+        for table in ("cell_series", "series"):
+            if table in self.tables:
+                keys |= {row[0] for row in self.conn.execute(f"SELECT DISTINCT key FROM {table}")}
+        return keys
+
     def series(self, key: str) -> Series | None:
         """A cell's stored series, or None (a cell that did not finish ok has none)."""
         if "cell_series" in self.tables:

@@ -18,17 +18,17 @@ import pandas as pd
 
 from redbench.errors import RedbenchError
 from redbench.problem.instance_names import family_of, split_instance_name
-from redbench.reporting.compare import MATCH, compare, describe
+from redbench.reporting.compare import compare, describe
 from redbench.reporting.family_stats import wilson
 from redbench.reporting.results_view import ResultsView
-from redbench.running.metrics import METRIC_COLUMNS, TIMING_COLUMNS, Series
+from redbench.running.metrics import METRIC_COLUMNS, Series
+from redbench.running.store import Store
 
 ID_COLUMNS = ("id", "key", "scene", "family", "robot", "method", "params", "label", "repeat", "status", "message",
               "series", "resolved_params", "method_origin")
 # the metric columns the cell table shows at first (the page lets a user add any other)
 SHOWN_METRICS = ("max_tracking_error_m", "max_orientation_error_rad", "min_clearance_m", "collisions",
                  "velocity_fluctuation", "velocity_variation", "joint_travel_per_m", "median_step_s")
-HIGHER_IS_BETTER = {"min_clearance_m", "min_dmin_m"}
 # a comparison page lists every change that is not exactly zero, up to this many (regressions always)
 MAX_CHANGES = 20000
 
@@ -61,8 +61,7 @@ def metric_unit(name: str) -> str:
 
 
 def metrics_meta() -> list[dict]:
-    return [{"name": m, "unit": metric_unit(m), "better": "higher" if m in HIGHER_IS_BETTER else "lower",
-             "timing": m in TIMING_COLUMNS} for m in METRIC_COLUMNS]
+    return [{"name": m, "unit": metric_unit(m)} for m in METRIC_COLUMNS]
 
 
 def scene_facts(scenes: list[str], with_marks: set[str]) -> dict[str, dict]:
@@ -100,10 +99,7 @@ def scene_facts(scenes: list[str], with_marks: set[str]) -> dict[str, dict]:
 def cells_payload(view: ResultsView) -> tuple[dict, list[tuple[int, str]]]:
     """The cell table and run facts; and (id, key) of every cell with a stored series."""
     cells = view.cells
-    keys_with_series = {row[0] for row in view.store.conn.execute("SELECT key FROM cell_series")} \
-        if "cell_series" in view.store.tables else set()
-    if "series" in view.store.tables:
-        keys_with_series |= {row[0] for row in view.store.conn.execute("SELECT DISTINCT key FROM series")}
+    keys_with_series = view.store.series_keys()
     scenes = sorted(cells.scene.unique()) if not cells.empty else []
     marked = set(cells.scene[cells.key.isin(keys_with_series)]) if not cells.empty else set()
     facts = scene_facts(scenes, marked)
@@ -166,19 +162,13 @@ def series_payload(series: Series) -> dict:
             "contacts": [int(c) for c in series.contacts]}
 
 
-def baseline_cells(baseline: Path, rows: list[list]) -> list[tuple[int, dict]]:
-    """For each cell of ``rows`` (the cell table) that the baseline store's latest run also has
+def baseline_cells(store: Store, rows: list[list]) -> list[tuple[int, dict]]:
+    """For each cell of ``rows`` (the cell table) that the baseline ``store``'s latest run also has
     (matched on scene, method, parameters, repeat, as ``compare`` does): its id here and the
     baseline cell's key, status, message, provenance and metrics."""
-    from redbench.running.store import Store
-
-    store = Store(baseline, readonly=True)
-    try:
-        latest = store.latest_run()
-        found = {(c["scene"], c["method"], c["params"], c["repeat"]): c
-                 for c in store.cells(None if latest is None else latest["id"])}
-    finally:
-        store.close()
+    latest = store.latest_run()
+    found = {(c["scene"], c["method"], c["params"], c["repeat"]): c
+             for c in store.cells(None if latest is None else latest["id"])}
     i = {c: ID_COLUMNS.index(c) for c in ("id", "scene", "method", "params", "repeat")}
     out = []
     for row in rows:
@@ -190,10 +180,10 @@ def baseline_cells(baseline: Path, rows: list[list]) -> list[tuple[int, dict]]:
     return out
 
 
-def comparison_payload(baseline: Path, directory: Path, threshold: float, timing: bool = False) -> dict:
+def comparison_payload(baseline: Path, directory: Path, threshold: float) -> dict:
     """``redbench compare BASELINE DIRECTORY`` as data: the summary, every regression, the changes
     that are not exactly zero (at most ``MAX_CHANGES``), the cells only in one store."""
-    result = compare(baseline, directory, threshold=threshold, timing=timing)
+    result = compare(baseline, directory, threshold=threshold)
 
     def records(frame: pd.DataFrame) -> list[list]:
         return [[r.scene, r.method, r.params, int(r.repeat), r.metric,
@@ -201,9 +191,8 @@ def comparison_payload(baseline: Path, directory: Path, threshold: float, timing
                  number(r.change), bool(r.regression)] for r in frame.itertuples(index=False)]
 
     changed = result.changes[(result.changes.metric == "status") | (result.changes.a != result.changes.b)]
-    return {"a": str(baseline), "b": str(directory), "threshold": threshold, "timing": timing,
+    return {"a": str(baseline), "b": str(directory), "threshold": threshold,
             "summary": describe(result, threshold).splitlines()[0],
-            "columns": [*MATCH, "metric", "a", "b", "change", "regression"],
             "regressions": records(result.regressions),
             "changes": records(changed.head(MAX_CHANGES)), "changes_total": len(changed),
             "only_a": [[r.scene, r.method, r.params, int(r.repeat)] for r in result.only_a.itertuples(index=False)],

@@ -76,7 +76,8 @@ def build_site(directory: str | Path, out: str | Path | None = None, baseline: s
         report = directory / "report.html"
         payload["links"] = {"report": os.path.relpath(report, out) if report.is_file() else None}
         compare = comparison_payload(Path(baseline), directory, threshold) if baseline else None
-        matched = baseline_cells(Path(baseline), payload["rows"]) if baseline else []
+        before = Store(baseline, readonly=True) if baseline else None
+        matched = baseline_cells(before, payload["rows"]) if before else []
         payload["baseline"] = [cell_id for cell_id, _ in matched]
         out.parent.mkdir(parents=True, exist_ok=True)
         build = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
@@ -93,15 +94,10 @@ def build_site(directory: str | Path, out: str | Path | None = None, baseline: s
             (build / "data" / "compare.js").write_text(script_data("REDBENCH_COMPARE", compare))
             for cell_id, key in with_series:
                 _write_series(build, f"series/{cell_id}", series_payload(view.store.series(key)))
-            if matched:
-                before = Store(baseline, readonly=True)
-                try:
-                    for cell_id, cell in matched:
-                        series = before.series(cell["key"])
-                        _write_series(build, f"baseline/{cell_id}",
-                                      {"cell": cell, "series": None if series is None else series_payload(series)})
-                finally:
-                    before.close()
+            for cell_id, cell in matched:
+                series = before.series(cell["key"])
+                _write_series(build, f"baseline/{cell_id}",
+                              {"cell": cell, "series": None if series is None else series_payload(series)})
             if out.exists():
                 shutil.rmtree(out)
             os.replace(build, out)
@@ -110,6 +106,8 @@ def build_site(directory: str | Path, out: str | Path | None = None, baseline: s
             raise
     finally:
         view.close()
+        if before:
+            before.close()
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
     return out / "index.html", {"cells": len(payload["rows"]), "series": len(with_series), "bytes": size,
                                 "regressions": len(compare["regressions"]) if compare else None}

@@ -15,9 +15,9 @@
     page: 0,
     metrics: D.shown_metrics.filter((m) => D.rows.some((r) => r[col[m]] !== null)),
   };
-  // what tests and users can read back: the Vega views of the open plots, the rows shown
+  // what tests and users can read back: the Vega views of the open plots, the route drawn, and
   // timings: ms since the navigation started, when the first view was drawn (scripts/explore-timing)
-  const explorer = (window.explorer = { views: {}, shownIds: [], ready: false, route: null, errors: [], timings: {} });
+  const explorer = (window.explorer = { views: {}, ready: false, route: null, timings: {} });
 
   // ---- DOM helpers: text only ----
   function el(tag, attrs, ...children) {
@@ -117,7 +117,6 @@
         el("td", { class: "num" }, r[col.repeat]), el("td", null, r[col.status]),
         state.metrics.map((m) => el("td", { class: "num", "data-value": r[col[m]] }, fmt(r[col[m]])))));
     }
-    explorer.shownIds = shown.map((r) => r[col.id]);
     $("cells-count").textContent = `${rows.length} of ${D.rows.length} cells match` +
       (rows.length > PAGE ? `; ${PAGE} a page` : "");
     $("page-label").textContent = `page ${state.page + 1} of ${pages}`;
@@ -510,6 +509,7 @@
     const id = decodeURIComponent(location.hash.slice(1)).slice(5).split("/vs/")[0];
     location.hash = e.target.value === "" ? `#cell/${id}` : `#cell/${id}/vs/${e.target.value}`;
   });
-  window.addEventListener("hashchange", () => { route().catch((e) => explorer.errors.push(String(e))); });
-  route().catch((e) => explorer.errors.push(String(e)));
+  // a view that cannot be drawn is a console error (the browser tests fail on any)
+  window.addEventListener("hashchange", () => { route().catch((e) => console.error(e)); });
+  route().catch((e) => console.error(e));
 })();
