@@ -6,7 +6,7 @@ Layout of ``SITE`` (default ``DIR/explore``)::
     assets/               explorer.js, explorer.css, vega.js (Vega, Vega-Lite and Vega-Embed)
     data/cells.js         window.REDBENCH = {...}: run facts, the cell table, summaries per group
     data/compare.js       window.REDBENCH_COMPARE = {...} or null (``--baseline`` not given)
-    data/series/<id>.js   REDBENCH_SERIES("series/<id>", {...}): one cell's stored series, loaded when opened
+    data/series/<id>.js   REDBENCH_SERIES("series/<id>", {series}): one cell's stored series, loaded when opened
     data/baseline/<id>.js REDBENCH_SERIES("baseline/<id>", {cell, series}): with ``--baseline``, the
                           baseline store's cell matched to cell <id> (its metrics, and its series or null)
 
@@ -93,7 +93,7 @@ def build_site(directory: str | Path, out: str | Path | None = None, baseline: s
             (build / "data" / "cells.js").write_text(script_data("REDBENCH", payload))
             (build / "data" / "compare.js").write_text(script_data("REDBENCH_COMPARE", compare))
             for cell_id, key in with_series:
-                _write_series(build, f"series/{cell_id}", series_payload(view.store.series(key)))
+                _write_series(build, f"series/{cell_id}", {"series": series_payload(view.store.series(key))})
             for cell_id, cell in matched:
                 series = before.series(cell["key"])
                 _write_series(build, f"baseline/{cell_id}",

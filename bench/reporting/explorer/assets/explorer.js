@@ -153,8 +153,8 @@
   }
 
   // ---- one cell: facts, metrics, series plots ----
-  // series files: data/series/ID.js (this store) and data/baseline/ID.js (the baseline store's cell
-  // matched to cell ID), each calling REDBENCH_SERIES(name, data) when loaded
+  // series files: data/series/ID.js (this store: {series}) and data/baseline/ID.js (the baseline
+  // store's cell matched to cell ID: {cell, series}), each calling REDBENCH_SERIES(name, data) when loaded
   const pending = {};
   const seriesCache = {};
   window.REDBENCH_SERIES = function (name, data) {
@@ -180,10 +180,11 @@
     const out = row.slice();
     for (const c of ["key", "status", "message", "resolved_params", "method_origin"]) out[col[c]] = data.cell[c];
     for (const m of D.metrics) out[col[m.name]] = data.cell.metrics[m.name] ?? null;
-    out[col.series] = false;
-    out.seriesName = data.series ? `baseline/${row[col.id]}` : null;
+    out.seriesFile = data.series ? `baseline/${row[col.id]}` : null;
     return out;
   }
+  // the series file of a row: the baseline's (set by baselineRow), its own, or null (none stored)
+  const seriesFile = (r) => ("seriesFile" in r ? r.seriesFile : r[col.series] ? `series/${r[col.id]}` : null);
   function f64(b64) {
     if (b64 === null || b64 === undefined) return null;
     const bin = atob(b64);
@@ -299,17 +300,17 @@
     explorer.views = {};
     clear($("cell-plots"));
     const row = D.rows[id];
-    const withBaseline = otherId === "baseline" && row !== undefined && baselineIds.has(row[col.id]);
-    let other = otherId === undefined || otherId === "baseline" ? undefined : D.rows[otherId];
-    if (!row || (other === undefined && otherId !== undefined && !withBaseline)) {
-      $("cell-title").textContent = `no cell ${otherId === undefined || !row ? id : otherId}`;
+    const withBaseline = otherId === "baseline";
+    const missingOther = withBaseline ? !baselineIds.has(id) : otherId !== undefined && !D.rows[otherId];
+    if (!row || missingOther) {
+      $("cell-title").textContent = `no cell ${row ? otherId : id}`;
       return;
     }
     const label = (r) => cellLabel(r[col.scene], r[col.method], r[col.params], r[col.repeat]);
     // columns A and B: another cell of this store beside this one, or the baseline run's A beside this B
+    const other = withBaseline ? await baselineRow(row) : D.rows[otherId];
     let rows, names;
     if (withBaseline) {
-      other = await baselineRow(row);
       rows = [other, row];
       names = ["A (baseline)", "B (this store)"];
       $("cell-title").textContent = `${label(row)}: the baseline run (A) and this store (B)`;
@@ -347,7 +348,7 @@
           fmt(v)))));
     }
     const note = $("cell-series-note");
-    const missing = rows.filter((r) => !r[col.series] && !r.seriesName);
+    const missing = rows.filter((r) => seriesFile(r) === null);
     if (missing.length) {
       note.textContent = missing.map((r) => `${label(r)}: ` + (r[col.status] === "ok"
         ? "no series stored (the matrix keeps series for some cells of a family only)."
@@ -359,11 +360,10 @@
     try {
       const entries = [];
       for (const [i, r] of rows.entries()) {
-        const name = r.seriesName || (r[col.series] ? `series/${r[col.id]}` : null);
+        const name = seriesFile(r);
         if (name === null) continue;
         const tag = !other ? "" : withBaseline ? names[i] : `${names[i]}: ${r[col.method]} ${r[col.params]}`;
-        const data = await loadSeries(name);
-        entries.push({ tag, row: r, s: decode(r.seriesName ? data.series : data) });
+        entries.push({ tag, row: r, s: decode((await loadSeries(name)).series) });
       }
       await renderSeries(entries);
     } catch (err) {
