@@ -17,6 +17,8 @@ then halved), never turned into NaN; the branch is that of q0 throughout.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from redbench import Method, MethodFailure, Param, criterion_gradient
@@ -101,6 +103,7 @@ class StepwiseSelfMotion(Method):
         self.closed_form_tangent = getattr(self.analytic, "tangent", None) if len(self.s) == 1 else None
         rule = self.p["rule"]
         self.rule = ("eq2" if len(self.s) == 1 else "eq3") if rule == "auto" else rule
+        self.k = self.p["k"]
         self.q = np.array(q0, dtype=float)
 
     # --- the manifold ------------------------------------------------------------------
@@ -110,16 +113,17 @@ class StepwiseSelfMotion(Method):
         return self.numeric.configuration(target, theta_s, self.q).q
 
     def _feasible_theta(self, target, theta_s: np.ndarray, fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """θs moved as little as needed to be feasible: clip into the analytic interval, then
-        halve the step from ``fallback`` (the last feasible θs). For r = 1 on a manifold whose feasible
-        set has no closed form (``interval_by_search``: the Panda, the UR5 on its rail; and every numeric
-        manifold) an infeasible θs goes to the end of the feasible piece found by :func:`nearest_feasible`
-        (the interval's end, to 1e-10), the same rule as clipping."""
+        """θs moved as little as needed to be feasible. Where ``G(target, θs)`` exists, θs stays and no
+        feasible interval is computed (the locked-θs IK succeeds at most samples). Otherwise: clip into
+        the analytic interval, then halve the step from ``fallback`` (the last feasible θs); for r = 1 on a
+        manifold whose feasible set has no closed form (``interval_by_search``: the Panda, the UR5 on its
+        rail; and every numeric manifold) θs goes to the end of the feasible piece found by
+        :func:`nearest_feasible` (the interval's end, to 1e-10), the same rule as clipping."""
         theta = np.array(theta_s, dtype=float)
+        q = self._on_manifold(target, theta)
+        if q is not None:
+            return theta, q
         if len(self.s) == 1 and (self.search_interval or self.analytic is None):
-            q = self._on_manifold(target, theta)
-            if q is not None:
-                return theta, q
             low, high = float(self.robot.q_lower[self.s[0]]), float(self.robot.q_upper[self.s[0]])
             found = nearest_feasible(lambda x: self._on_manifold(target, np.array([x])) is not None,
                                      float(theta[0]), float(fallback[0]), low, high)
@@ -147,11 +151,7 @@ class StepwiseSelfMotion(Method):
         (the 3R and window manifolds, as the paper credits for its speed), else from
         ``J_o dq_o/dθs = −J_s`` with the Jacobian."""
         if self.closed_form_tangent is not None:
-            tangent = self.closed_form_tangent(q)
-            if tangent is None:
-                return np.zeros(1)
-            dh = float(tangent @ grad_h)  # one component: the filter of _rounding_to_zero, on floats
-            return np.array([0.0 if abs(dh) <= GRADIENT_EPS * float(np.abs(tangent) @ np.abs(grad_h)) else dh])
+            return np.array([self._closed_form_derivative(q, grad_h)])
         J = self.robot.task_jacobian(q, self.problem.task_space, self.data)
         J_o, J_s = J[:, self.o], J[:, self.s]
         try:
@@ -163,19 +163,33 @@ class StepwiseSelfMotion(Method):
         scale = np.abs(grad_h[self.s]) + np.abs(dq_o).T @ np.abs(grad_h[self.o])
         return _rounding_to_zero(grad_h[self.s] + dq_o.T @ grad_h[self.o], scale)
 
+    def _closed_form_derivative(self, q: np.ndarray, grad_h: np.ndarray) -> float:
+        """``Tᵀ∇H_v`` with the closed-form tangent, 0 where there is none or at rounding level (the
+        filter of :func:`_rounding_to_zero`, on floats)."""
+        tangent = self.closed_form_tangent(q)
+        if tangent is None:
+            return 0.0
+        dh = float(tangent @ grad_h)
+        return 0.0 if abs(dh) <= GRADIENT_EPS * float(np.abs(tangent) @ np.abs(grad_h)) else dh
+
     # --- one sample -----------------------------------------------------------------------
     def step(self, target, t: float, dt: float) -> np.ndarray:
-        theta_s = self.q[self.s].copy()
+        theta_s = self.q[self.s]
         # 1) θs locked: track the sample exactly with the other joints
         theta_s, q = self._feasible_theta(target, theta_s, theta_s)
         self.q = q
         # 2) self-motion: move θs along the manifold to lower H_v
         h, grad_h = criterion_gradient(self.problem, self.evaluator, q)
-        dh = self.self_motion_derivative(q, grad_h) if h > 0.0 else np.zeros(len(self.s))
-        norm = np.linalg.norm(dh)
-        if h > 0.0 and norm > 0.0:
-            direction = dh / norm if self.rule == "eq2" else np.sign(dh)
-            proposal = theta_s - self.p["k"] * h * direction
-            _, q = self._feasible_theta(target, proposal, theta_s)
+        if h > 0.0:
+            if self.closed_form_tangent is not None:  # r = 1: Eq. 2's dH/|dH| is Eq. 3's sign
+                dh = self._closed_form_derivative(q, grad_h)
+                if dh != 0.0:
+                    _, q = self._feasible_theta(target, theta_s - self.k * h * math.copysign(1.0, dh), theta_s)
+            else:
+                dh = self.self_motion_derivative(q, grad_h)
+                norm = np.linalg.norm(dh)
+                if norm > 0.0:
+                    direction = dh / norm if self.rule == "eq2" else np.sign(dh)
+                    _, q = self._feasible_theta(target, theta_s - self.k * h * direction, theta_s)
         self.q = q
         return q.copy()

@@ -44,7 +44,7 @@ class Planar3RManifold:
     def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int,
                       near: np.ndarray | None = None) -> ManifoldPoint:
         xw, yw = float(target[0]), float(target[1])
-        theta1 = float(np.atleast_1d(theta_s)[0])
+        theta1 = theta_s.item(0) if isinstance(theta_s, np.ndarray) else float(np.atleast_1d(theta_s)[0])
         e = 1 if branch >= 0 else -1
         sx, sy = self.l1 * math.sin(theta1), self.l1 * math.cos(theta1)
         swx, swy = xw - sx, yw - sy

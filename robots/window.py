@@ -43,6 +43,8 @@ class WindowManifold:
     def configuration(self, target: np.ndarray, theta_s: np.ndarray, branch: int,
                       near: np.ndarray | None = None) -> ManifoldPoint:
         d2 = float(np.atleast_1d(theta_s)[0])
+        if not self.d2_limits.low <= d2 <= self.d2_limits.high:  # the platform's travel
+            return ManifoldPoint(None, False)
         e = 1 if branch >= 0 else -1
         dx = float(target[0]) - (SHOULDER_AT_D2_0[0] + d2)
         dy = float(target[1]) - SHOULDER_AT_D2_0[1]

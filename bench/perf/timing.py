@@ -1,11 +1,13 @@
 """``redbench perf``: per-step time of every method against its lean floor, measured in one process.
 
-For each scene: every method (at the scene's defaults) and its floor (``floors.py``) run the
-scene's path; a floor is timed only if its trajectory equals the method's to 1e-9 (the same work).
-Then ``rounds`` passes, each running every method and floor once in turn (A B A B …, so drift hits
-all alike), after one warm-up pass; a step's time is ``time.perf_counter_ns`` around ``step()``,
-as in the harness. Reported: median and p90 per step over all timed steps, method / floor,
-stepwise / classic GPM and stepwise / improved GPM, the harness's measurement cost and the store's
+For each scene: every method (at the scene's defaults) and its floor (``floors.py``: the algorithm on
+Pinocchio, coal, numpy and qpsolvers alone, reading the problem as plain arrays) run the scene's path;
+a floor is timed only if its trajectory equals the method's to 1e-9 (the same work). Then ``rounds``
+passes, each running every method and floor once in turn (A B A B …, so drift hits all alike), after
+one warm-up pass. A step's time is read twice around ``step()``: wall time (``time.perf_counter_ns``,
+as in the harness) and the thread's CPU time (``time.thread_time_ns``), which a loaded machine does
+not inflate with other processes' turns. Reported: median and p90 per step over all timed steps,
+method / floor (wall and CPU), stepwise over the GPMs, the harness's measurement cost and the store's
 write cost per sample.
 """
 
@@ -20,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from redbench.method.registry import discover_methods, make_method
-from redbench.perf.floors import floor_can_run, floor_for
+from redbench.perf.floors import floor_cannot_run, floor_for, floor_trajectory
+from redbench.perf.plain import lean_inputs
 from redbench.problem.problem import load_problem
 from redbench.running.cell import CellResult, harness_series
 from redbench.running.matrix import Cell
@@ -36,9 +39,12 @@ PINK_LABELS = ("pink (barriers)", "pink (no barriers)")
 
 @dataclass
 class Timed:
+    """Per-step figures (µs) over every timed step: wall-clock median and p90, thread CPU median."""
+
     median_us: float
     p90_us: float
     steps: int
+    cpu_median_us: float = float("nan")
 
 
 @dataclass
@@ -54,31 +60,40 @@ class SceneFigures:
     store_us_per_sample: float = 0.0
 
 
-def _step_times(problem, stepper, samples) -> list[int]:
-    """One run along ``samples``: ns inside each ``step`` (the harness's loop, without its checks)."""
+def _step_times(problem, stepper, samples) -> tuple[list[int], list[int]]:
+    """One run of a method along ``samples``: (wall ns, thread CPU ns) inside each ``step`` (the
+    harness's loop, without its checks)."""
     stepper.reset(problem, np.array(problem.q0, float))
-    times = []
+    wall, cpu = [], []
+    targets = [problem.sample_target(samples, k) for k in range(len(samples))]
     for k in range(1, len(samples)):
-        target = problem.sample_target(samples, k)
-        dt = float(samples.times[k] - samples.times[k - 1])
-        start = time.perf_counter_ns()
-        stepper.step(target, float(samples.times[k]), dt)
-        times.append(time.perf_counter_ns() - start)
-    return times
+        t, dt = float(samples.times[k]), float(samples.times[k] - samples.times[k - 1])
+        c0, w0 = time.thread_time_ns(), time.perf_counter_ns()
+        stepper.step(targets[k], t, dt)
+        w1, c1 = time.perf_counter_ns(), time.thread_time_ns()
+        wall.append(w1 - w0)
+        cpu.append(c1 - c0)
+    return wall, cpu
 
 
-def _floor_trajectory(problem, floor, samples) -> np.ndarray:
-    floor.reset(problem, np.array(problem.q0, float))
-    qs = [np.array(problem.q0, float)]
-    for k in range(1, len(samples)):
-        qs.append(np.array(floor.step(problem.sample_target(samples, k), float(samples.times[k]),
-                                      float(samples.times[k] - samples.times[k - 1])), float))
-    return np.array(qs)
+def _floor_step_times(inputs, floor) -> tuple[list[int], list[int]]:
+    """:func:`_step_times` for a floor, on its plain inputs."""
+    floor.reset(inputs)
+    wall, cpu = [], []
+    for k in range(1, len(inputs.times)):
+        target, dt = inputs.targets[k], float(inputs.times[k] - inputs.times[k - 1])
+        c0, w0 = time.thread_time_ns(), time.perf_counter_ns()
+        floor.step(target, dt)
+        w1, c1 = time.perf_counter_ns(), time.thread_time_ns()
+        wall.append(w1 - w0)
+        cpu.append(c1 - c0)
+    return wall, cpu
 
 
-def _summary(ns: list[int]) -> Timed:
-    values = np.array(ns) * 1e-3
-    return Timed(float(np.median(values)), float(np.percentile(values, 90)), len(values))
+def _summary(wall: list[int], cpu: list[int]) -> Timed:
+    values = np.array(wall) * 1e-3
+    return Timed(float(np.median(values)), float(np.percentile(values, 90)), len(values),
+                 float(np.median(np.array(cpu) * 1e-3)))
 
 
 def _harness_and_store_cost(problem, trajectory, repeats: int = 5) -> tuple[float, float]:
@@ -106,69 +121,86 @@ def _harness_and_store_cost(problem, trajectory, repeats: int = 5) -> tuple[floa
 def measure_scene(scene: str, methods: tuple[str, ...] = BUILT_IN, rounds: int = 20) -> SceneFigures:
     problem = load_problem(scene)
     samples = problem.samples
+    inputs = lean_inputs(problem)
     known, _ = discover_methods()
     figures = SceneFigures(scene, len(samples), len(problem.distance_model.pair_offsets))
-    contestants: list[tuple[str, callable]] = []
+    contestants: list[tuple[str, callable]] = []  # (label, one timed run → (wall, cpu))
     for name in methods:
         if name not in known or known[name].cannot_run(problem):
             continue
-        contestants.append((name, lambda name=name: make_method(name, problem)))
+        contestants.append((name, lambda name=name: _step_times(problem, make_method(name, problem), samples)))
         floor = floor_for(make_method(name, problem))
-        if floor is None or not floor_can_run(floor, problem):
-            figures.floor_notes[name] = "no floor for this method or scene"
+        reason = "no floor for this method" if floor is None else floor_cannot_run(floor, problem, inputs)
+        if reason is not None:
+            figures.floor_notes[name] = reason
             continue
         reference = simulate(problem, make_method(name, problem)).q
-        got = _floor_trajectory(problem, floor, samples)
-        gap = float(np.abs(got - reference).max())
-        if gap > SAME_WORK_TOLERANCE:
+        try:
+            got = floor_trajectory(inputs, floor)
+            gap = float(np.abs(got - reference).max())
+        except RuntimeError as exc:  # the floor failed where the method did not
+            figures.floor_notes[name] = f"floor failed: {exc} (not timed)"
+            continue
+        if not gap <= SAME_WORK_TOLERANCE:
             figures.floor_notes[name] = f"floor differs from the method by {gap:.3g} (not timed)"
             continue
         figures.floor_notes[name] = f"same trajectory to {gap:.1e}"
-        contestants.append((f"{name} floor", lambda name=name: floor_for(make_method(name, problem))))
+        contestants.append((f"{name} floor", lambda name=name: _floor_step_times(
+            inputs, floor_for(make_method(name, problem)))))
     pink_reason = known["pink"].cannot_run(problem) if "pink" in known else "the pink method is not registered"
     if any(label == "qp" for label, _ in contestants) and pink_reason is None:
         # the suite's own pink peer, with the QP IK's solver and d_s as its barrier's d_min
         qp = make_method("qp", problem)
         for label, barriers in zip(PINK_LABELS, (True, False)):
-            contestants.append((label, lambda barriers=barriers: make_method(
-                "pink", problem, solver=qp.p["solver"], d_min=qp.p["d_safety"], barriers=barriers)))
-    times: dict[str, list[int]] = {label: [] for label, _ in contestants}
+            contestants.append((label, lambda barriers=barriers: _step_times(problem, make_method(
+                "pink", problem, solver=qp.p["solver"], d_min=qp.p["d_safety"], barriers=barriers), samples)))
+    times: dict[str, tuple[list[int], list[int]]] = {label: ([], []) for label, _ in contestants}
     for round_ in range(rounds + 1):
-        for label, make in contestants:
-            ns = _step_times(problem, make(), samples)
+        for label, run in contestants:
+            wall, cpu = run()
             if round_:  # the first pass is the warm-up
-                times[label] += ns
-    for label, ns in times.items():
+                times[label][0].extend(wall)
+                times[label][1].extend(cpu)
+    for label, (wall, cpu) in times.items():
         target = figures.floors if label.endswith(" floor") else figures.methods
-        target[label.removesuffix(" floor")] = _summary(ns)
+        target[label.removesuffix(" floor")] = _summary(wall, cpu)
     for name, timed in figures.methods.items():
         if name in figures.floors:
-            figures.ratios[f"{name} / floor"] = timed.median_us / figures.floors[name].median_us
-    m = figures.methods
-    if "stepwise" in m and "gpm" in m:
-        figures.ratios["stepwise / gpm"] = m["stepwise"].median_us / m["gpm"].median_us
-    if "stepwise" in m and "gpm-improved" in m:
-        figures.ratios["stepwise / gpm-improved"] = m["stepwise"].median_us / m["gpm-improved"].median_us
+            floor = figures.floors[name]
+            figures.ratios[f"{name} / floor"] = timed.median_us / floor.median_us
+            figures.ratios[f"{name} / floor (cpu)"] = timed.cpu_median_us / floor.cpu_median_us
+    m, f = figures.methods, figures.floors
+    for other in ("gpm", "gpm-adaptive", "gpm-improved"):
+        if "stepwise" in m and other in m:
+            figures.ratios[f"stepwise / {other}"] = m["stepwise"].median_us / m[other].median_us
+            figures.ratios[f"stepwise / {other} (cpu)"] = m["stepwise"].cpu_median_us / m[other].cpu_median_us
+        if "stepwise" in f and other in f:
+            figures.ratios[f"stepwise floor / {other} floor"] = f["stepwise"].median_us / f[other].median_us
     if "qp" in m:
         for label in PINK_LABELS:
             if label in m:
                 figures.ratios[f"qp / {label}"] = m["qp"].median_us / m[label].median_us
         if PINK_LABELS[0] not in m:
             figures.floor_notes["qp / pink"] = f"not measured: {pink_reason}"
-    trajectory = simulate(problem, make_method(contestants[0][0], problem)) if contestants else None
-    if trajectory is not None:
+    first = next((label for label, _ in contestants if not label.endswith(" floor")), None)
+    if first is not None and first in known:
+        trajectory = simulate(problem, make_method(first, problem))
         figures.harness_us_per_sample, figures.store_us_per_sample = _harness_and_store_cost(problem, trajectory)
     return figures
 
 
 def describe(figures: SceneFigures) -> str:
     lines = [f"{figures.scene}: {figures.samples} samples, {figures.pairs} robot-obstacle pairs",
-             f"  {'method':<14} {'median us':>10} {'p90 us':>9} {'floor us':>9} {'method/floor':>13}  floor"]
+             f"  {'method':<18} {'wall us':>8} {'p90 us':>8} {'cpu us':>8} {'floor us':>9} {'floor cpu':>9} "
+             f"{'/floor':>7} {'/f cpu':>7}  floor"]
+    nan = float("nan")
     for name, timed in figures.methods.items():
         floor = figures.floors.get(name)
-        ratio = f"{timed.median_us / floor.median_us:13.2f}" if floor else f"{'-':>13}"
-        lines.append(f"  {name:<14} {timed.median_us:10.1f} {timed.p90_us:9.1f} "
-                     f"{floor.median_us if floor else float('nan'):9.1f} {ratio}  {figures.floor_notes.get(name, '')}")
+        wall = figures.ratios.get(f"{name} / floor", nan)
+        cpu = figures.ratios.get(f"{name} / floor (cpu)", nan)
+        lines.append(f"  {name:<18} {timed.median_us:8.1f} {timed.p90_us:8.1f} {timed.cpu_median_us:8.1f} "
+                     f"{floor.median_us if floor else nan:9.1f} {floor.cpu_median_us if floor else nan:9.1f} "
+                     f"{wall:7.2f} {cpu:7.2f}  {figures.floor_notes.get(name, '')}")
     for key, value in figures.ratios.items():
         if "/ floor" not in key:
             lines.append(f"  {key}: {value:.2f}")

@@ -81,6 +81,11 @@ class DistanceEvaluator:
         self._criterion_offsets = np.where(dm.criterion_mask, offsets, np.inf)
         # every pair in d_min with one offset: the closest pair gives d_min too
         self._uniform_criterion = bool(np.all(dm.criterion_mask)) and float(np.ptp(offsets)) == 0.0
+        objects = dm.geometry.geometryObjects
+        # per pair, the joints of its two geometries (read once: Pinocchio's accessors cost more than the algebra)
+        self._pair_joints = [(objects[p.first].parentJoint, objects[p.second].parentJoint)
+                             for p in dm.geometry.collisionPairs]
+        self._n_pairs = len(dm.pair_obstacle)
 
     def _update(self, q: np.ndarray) -> None:
         key = np.asarray(q, dtype=float).tobytes()
@@ -89,8 +94,7 @@ class DistanceEvaluator:
             self._q = key
             self._jacobians_at = None
             self._joint_jacobians = {}
-            self._raw = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float,
-                                    len(self.dm.pair_obstacle))
+            self._raw = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float, self._n_pairs)
 
     def raw_distances(self, q: np.ndarray) -> np.ndarray:
         """Signed distance (m) of every pair, in pair order."""
@@ -155,15 +159,13 @@ class DistanceEvaluator:
         if self._jacobians_at is None:
             pin.computeJointJacobians(self.dm.model, self.data, q)
             self._jacobians_at = True
-        pair = self.dm.geometry.collisionPairs[k]
         res = self.geom_data.distanceResults[k]
         normal = np.asarray(res.normal)
-        g1 = self.dm.geometry.geometryObjects[pair.first]
-        g2 = self.dm.geometry.geometryObjects[pair.second]
-        robot_side = self._projected_point_jacobian(g1.parentJoint, np.asarray(res.getNearestPoint1()), normal)
-        if g2.parentJoint == 0:  # an obstacle: fixed in the world
+        first, second = self._pair_joints[k]
+        robot_side = self._projected_point_jacobian(first, np.asarray(res.getNearestPoint1()), normal)
+        if second == 0:  # an obstacle: fixed in the world
             return -robot_side
-        return self._projected_point_jacobian(g2.parentJoint, np.asarray(res.getNearestPoint2()), normal) - robot_side
+        return self._projected_point_jacobian(second, np.asarray(res.getNearestPoint2()), normal) - robot_side
 
     def _projected_point_jacobian(self, joint: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """``nᵀ J_p`` of the point on ``joint`` (zeros for the fixed world, joint 0)."""
