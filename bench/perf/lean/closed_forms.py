@@ -89,8 +89,9 @@ class Planar3R:
         den = math.sin(p2 - p3)
         if abs(den) < 1e-9:
             return None
-        return np.array([1.0, -1.0 - self.l1 * math.sin(p1 - p3) / (self.l2 * den),
-                         -self.l1 * (self.l2 * math.sin(p2 - p1) + self.l3 * math.sin(p3 - p1)) / (self.l2 * self.l3 * den)])
+        l1, l2, l3 = self.l1, self.l2, self.l3
+        return np.array([1.0, -1.0 - l1 * math.sin(p1 - p3) / (l2 * den),
+                         -l1 * (l2 * math.sin(p2 - p1) + l3 * math.sin(p3 - p1)) / (l2 * l3 * den)])
 
     def branch_of(self, q: np.ndarray) -> int:
         """e = +1 where θ3 ≥ 0, else −1."""

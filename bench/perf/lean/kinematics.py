@@ -26,7 +26,8 @@ class LeanArm:
         self.pose = inputs.task_space == "pose"
         self.rows = ROWS[inputs.task_space]
         self.offsets = inputs.criterion_offsets
-        self.robot_joint = [inputs.geometry.geometryObjects[p.first].parentJoint for p in inputs.geometry.collisionPairs]
+        objects = inputs.geometry.geometryObjects
+        self.robot_joint = [objects[p.first].parentJoint for p in inputs.geometry.collisionPairs]
         self.n_pairs = len(self.robot_joint)
         self.k_p, self.lam = inputs.k_p, inputs.lam
         self.q_lower, self.q_upper = inputs.q_lower, inputs.q_upper
