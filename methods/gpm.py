@@ -24,9 +24,7 @@ from redbench import (
     MethodFailure,
     Param,
     VelocityMethod,
-    clip_to_limits,
     criterion_gradient,
-    null_projector,
     right_pseudo_inverse,
     task_difference,
     task_error,
@@ -39,20 +37,22 @@ class _GPMBase(VelocityMethod):
         super().reset(problem, q0)
         self.last_null_term = np.zeros(self.robot.nq)
         self.last_task_term = np.zeros(self.robot.nq)
+        self.eye = np.eye(self.robot.nq)
+        self.task_space = problem.task_space
 
     def null_gain(self, task_term: np.ndarray, projected: np.ndarray) -> float:
         raise NotImplementedError
 
     def gpm_velocity(self, target, dt: float, feedback: float = 0.0) -> np.ndarray:
-        """``q̇ = J⁺(ẋ + K e) + k N ∇H_v`` at the current q."""
-        J = self.robot.task_jacobian(self.q, self.problem.task_space, self.data)
+        """``q̇ = J⁺(ẋ + K e) + k N ∇H_v`` at the current q, ``N = I − J⁺J``."""
+        J = self.robot.task_jacobian(self.q, self.task_space, self.data)
         J_pinv = right_pseudo_inverse(J)
         xdot = task_difference(self.problem, self.previous_target, target) / dt
         if feedback:
             xdot = xdot + feedback * task_error(self.problem, self.q, self.previous_target, self.data)
         task_term = J_pinv @ xdot
         _, grad_h = criterion_gradient(self.problem, self.evaluator, self.q)
-        projected = null_projector(J, J_pinv) @ grad_h
+        projected = (self.eye - J_pinv @ J) @ grad_h
         k = self.null_gain(task_term, projected)
         self.last_task_term = task_term
         self.last_null_term = k * projected
@@ -63,7 +63,7 @@ class _GPMBase(VelocityMethod):
 
     def advance(self, target, dt: float, feedback: float = 0.0) -> np.ndarray:
         qdot = self.gpm_velocity(target, dt, feedback)
-        self.q = clip_to_limits(self.robot, self.q + qdot * dt)
+        self.q = self.clip(self.q + qdot * dt)
         self.previous_target = target
         return self.q
 
@@ -121,13 +121,14 @@ class ImprovedGPM(AdaptiveGPM):
     def step(self, target, t: float, dt: float) -> np.ndarray:
         self.advance(target, dt)
         self.iterations = 0
+        tolerance = self.p["tolerance"]
         for _ in range(self.p["max_iterations"]):
             err = task_error(self.problem, self.q, target, self.data)
-            if np.linalg.norm(err) <= self.p["tolerance"]:
+            if np.linalg.norm(err) <= tolerance:
                 self.samples_corrected += self.iterations > 0
                 return self.q.copy()
-            J = self.robot.task_jacobian(self.q, self.problem.task_space, self.data)
-            self.q = clip_to_limits(self.robot, self.q + right_pseudo_inverse(J) @ err)
+            J = self.robot.task_jacobian(self.q, self.task_space, self.data)
+            self.q = self.clip(self.q + right_pseudo_inverse(J) @ err)
             self.iterations += 1
             self.corrections += 1
         err = np.linalg.norm(task_error(self.problem, self.q, target, self.data))

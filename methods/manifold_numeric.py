@@ -26,13 +26,14 @@ class NumericManifold:
         self.tol = tol
         self.max_iterations = max_iterations
         self.data = self.robot.model.createData()
+        self.q_lower, self.q_upper = self.robot.q_lower, self.robot.q_upper
         if len(self.others) != self.robot.task_dim(problem.task_space):
             raise ValueError("the non-redundant joints must make a square sub-problem")
 
     def configuration(self, target, theta_s: np.ndarray, seed: np.ndarray) -> ManifoldPoint:
         q = np.array(seed, dtype=float)
         q[list(self.self_motion)] = theta_s
-        if np.any(q < self.robot.q_lower) or np.any(q > self.robot.q_upper):
+        if np.any(q < self.q_lower) or np.any(q > self.q_upper):
             return ManifoldPoint(None, False)
         others = list(self.others)
         mu = 1e-6
@@ -40,7 +41,7 @@ class NumericManifold:
         for _ in range(self.max_iterations):
             norm = np.linalg.norm(err)
             if norm <= self.tol:
-                if np.all(q >= self.robot.q_lower) and np.all(q <= self.robot.q_upper):
+                if np.all(q >= self.q_lower) and np.all(q <= self.q_upper):
                     return ManifoldPoint(q, True)
                 return ManifoldPoint(None, False)
             J = self.robot.task_jacobian(q, self.problem.task_space, self.data)[:, others]

@@ -14,9 +14,10 @@ A sample longer than the internal period ``substep`` (10 ms by default) is split
 linearisation, and its second-order error grows with the step (at S1's 100 ms samples one step
 per sample let the clearance fall to −0.05 mm; at 10 ms it stays above d_s).
 
-As a QP: ``P = JᵀJ + εI``, ``c = −Jᵀ(ẋ + K e)``, ``G = −∂d/∂q``, ``h = ξ (d − d_s)/(d_i − d_s)``.
-Every pair keeps its row (inactive rows get ``h = 1e20``) so the problem's structure stays
-the same from step to step, and the previous solution warm-starts the solver.
+As a QP: ``P = JᵀJ + εI``, ``c = −Jᵀ(ẋ + K e)``, ``G = −∂d/∂q``, ``h = ξ (d − d_s)/(d_i − d_s)``,
+one row per pair within d_i (a pair beyond it has no constraint). With OSQP, set up once per run,
+every pair keeps its row (inactive rows get ``h = 1e20``) so the problem's structure stays the same
+from step to step. The previous solution warm-starts the solver.
 """
 
 from __future__ import annotations
@@ -128,9 +129,9 @@ class QPIK(VelocityMethod):
         super().reset(problem, q0)
         n = self.robot.nq
         self.eye = np.eye(n)
-        self.v_max = self.robot.v_max
         self.warm = np.zeros(n)
         self.settings = TIGHT.get(self.p["solver"], {})
+        self.osqp = None
         if self.p["solver"] == "osqp":
             self.osqp = PersistentOSQP(n, len(problem.distance_model.pair_offsets), self.settings)
 
@@ -154,20 +155,25 @@ class QPIK(VelocityMethod):
         d = self.evaluator.raw_distances(q)
         span = p["d_influence"] - p["d_safety"]
         xi = min(p["xi"], span / dt)  # so the linearised step never crosses d_s
-        near = d < p["d_influence"]
-        h = np.where(near, xi * (d - p["d_safety"]) / span, INACTIVE)
-        G = np.zeros((len(d), self.robot.nq))  # rows of pairs beyond d_i stay inactive: no gradient needed
-        for k in np.flatnonzero(near):
-            G[k] = -self.evaluator.pair_gradient(q, int(k))
-        lb = np.maximum(-self.v_max, (self.robot.q_lower - q) / dt)
-        ub = np.minimum(self.v_max, (self.robot.q_upper - q) / dt)
-        if self.p["solver"] == "osqp":
+        near = np.flatnonzero(d < p["d_influence"])
+        lb = np.maximum(-self.v_max, (self.q_lower - q) / dt)
+        ub = np.minimum(self.v_max, (self.q_upper - q) / dt)
+        if self.osqp is not None:  # every pair keeps its row (the persistent solver's structure)
+            h = np.full(len(d), INACTIVE)
+            h[near] = xi * (d[near] - p["d_safety"]) / span
+            G = np.zeros((len(d), self.robot.nq))  # rows of pairs beyond d_i stay inactive: no gradient needed
+            for k in near:
+                G[k] = -self.evaluator.pair_gradient(q, int(k))
             v = self.osqp.solve(P, c, G, h, lb, ub, self.warm)
-        else:
+        else:  # the rows of the pairs within d_i only: a row beyond it could never bind
+            G = h = None
+            if len(near):
+                G = -np.array([self.evaluator.pair_gradient(q, int(k)) for k in near])
+                h = xi * (d[near] - p["d_safety"]) / span
             problem = qpsolvers.Problem(P, c, G, h, lb=lb, ub=ub)
             solution = qpsolvers.solve_problem(problem, solver=p["solver"], initvals=self.warm, **self.settings)
             v = solution.x if solution.found else None
         if v is None or not np.all(np.isfinite(v)):
             raise MethodFailure(f"QP ({p['solver']}) found no solution at t = {t:.4g} s")
         self.warm = v
-        self.q = np.minimum(np.maximum(q + v * dt, self.robot.q_lower), self.robot.q_upper)
+        self.q = self.clip(q + v * dt)

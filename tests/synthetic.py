@@ -81,3 +81,24 @@ def claims_of(directory) -> dict:
         return {c.number: c for c in evaluate_claims(view)}
     finally:
         view.close()
+
+
+def write_perf(directory, cpu_us: dict[str, tuple[float, float]], *, code_version: str = "test",
+               scene: str = "paper-timing", samples: int = 201, rounds: int = 3) -> None:
+    """A ``perf.json`` beside a store, as ``redbench perf --json`` writes it: per method ``(method µs, floor µs)``
+    thread-CPU medians (wall the same), the ratios computed here by hand."""
+    import json
+    from pathlib import Path
+
+    def timed(us: float) -> dict:
+        return {"median_us": us, "p90_us": us, "steps": (samples - 1) * rounds, "cpu_median_us": us}
+
+    methods = {m: timed(a) for m, (a, _) in cpu_us.items()}
+    floors = {m: timed(b) for m, (_, b) in cpu_us.items()}
+    ratios = {}
+    for m, (a, b) in cpu_us.items():
+        ratios[f"{m} / floor"] = ratios[f"{m} / floor (cpu)"] = a / b
+    scenes = [{"scene": scene, "samples": samples, "pairs": 3, "methods": methods, "floors": floors,
+               "floor_notes": {}, "ratios": ratios, "harness_us_per_sample": 0.0, "store_us_per_sample": 0.0}]
+    Path(directory, "perf.json").write_text(json.dumps({"code_version": code_version, "rounds": rounds,
+                                                        "scenes": scenes}))

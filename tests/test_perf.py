@@ -10,22 +10,47 @@ import pytest
 
 import redbench
 from redbench.method.registry import make_method
-from redbench.perf.floors import floor_can_run, floor_for
-from redbench.perf.timing import _floor_trajectory, with_spheres
+from redbench.perf.floors import floor_cannot_run, floor_for, floor_trajectory
+from redbench.perf.plain import lean_inputs
+from redbench.perf.timing import with_spheres
 from redbench.problem.scene import SCENES_DIR
 
 
 @pytest.mark.parametrize("scene", ["paper-s1", "paper-timing", "window", "panda-spheres", "panda-pose",
-                                   "ur5-rail-window"])
+                                   "panda-shelf", "ur5-rail-window"])
 @pytest.mark.parametrize("method", ["stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp"])
 def test_each_floor_follows_its_methods_trajectory(scene, method):
+    """Every built-in has a floor on the five perf scenes (the window's stepwise has no lean closed form)."""
     problem = redbench.load_problem(scene)
     configured = make_method(method, problem)
     floor = floor_for(configured)
-    if configured.cannot_run(problem) or floor is None or not floor_can_run(floor, problem):
-        pytest.skip(f"no floor for {method} on {scene}")
+    inputs = lean_inputs(problem)
+    reason = floor_cannot_run(floor, problem, inputs)
+    if scene == "window" and method == "stepwise":
+        assert reason == "no lean closed form of 'window-manipulator''s manifold"
+        return
+    assert reason is None
     reference = redbench.simulate(problem, make_method(method, problem)).q
-    np.testing.assert_allclose(_floor_trajectory(problem, floor, problem.samples), reference, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(floor_trajectory(inputs, floor), reference, rtol=0, atol=1e-9)
+
+
+LEAN_MAY_IMPORT = {"__future__", "math", "dataclasses", "typing", "numpy", "pinocchio", "coal", "qpsolvers"}
+
+
+def test_lean_floors_import_only_the_libraries():
+    """A floor calls nothing of the suite: every module of ``perf/lean`` imports only the libraries (and its
+    own folder), so its time holds no framework overhead."""
+    import ast
+    from pathlib import Path
+
+    folder = Path(redbench.__file__).parent / "perf" / "lean"
+    for path in sorted(folder.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([node.module] if isinstance(node, ast.ImportFrom) else
+                     [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            for name in names:
+                assert name.split(".")[0] in LEAN_MAY_IMPORT or name.startswith("redbench.perf.lean."), \
+                    f"{path.name} imports {name}"
 
 
 def test_far_spheres_leave_the_trajectory_alone(tmp_path):
@@ -48,3 +73,5 @@ def test_perf_command_prints_and_writes_json(tmp_path):
     assert figures["scene"] == "paper-s1" and set(figures["floors"]) == {"stepwise", "gpm", "gpm-adaptive",
                                                                          "gpm-improved", "qp"}
     assert all(v > 0 for v in figures["ratios"].values())
+    assert figures["methods"]["stepwise"]["cpu_median_us"] > 0 and "stepwise / floor (cpu)" in figures["ratios"]
+    assert json.loads(out.read_text())["code_version"]

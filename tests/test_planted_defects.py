@@ -22,7 +22,7 @@ from redbench.running.cell import harness_series
 from redbench.running.matrix import load_matrix
 from redbench.running.metrics import METRIC_COLUMNS, TIMING_COLUMNS
 from redbench.running.simulate import Trajectory
-from tests.synthetic import claims_of, make_series, write_store
+from tests.synthetic import claims_of, make_series, write_perf, write_store
 
 RAMP = np.linspace(0, 1, 11)[:, None] * np.array([[0.1, 0.2, 0.3]])
 
@@ -55,13 +55,13 @@ def test_perf_refuses_a_floor_that_departs_from_its_method(monkeypatch):
         def __init__(self, floor):
             self.floor, self.k = floor, 0
 
-        def reset(self, problem, q0):
+        def reset(self, inputs):
             self.k = 0
-            return self.floor.reset(problem, q0)
+            return self.floor.reset(inputs)
 
-        def step(self, target, t, dt):
+        def step(self, target, dt):
             self.k += 1
-            q = np.array(self.floor.step(target, t, dt), float)
+            q = np.array(self.floor.step(target, dt), float)
             return q + (1e-6 if self.k == 5 else 0.0)
 
     monkeypatch.setattr(timing, "floor_for", lambda method: None if real(method) is None else Departing(real(method)))
@@ -86,7 +86,9 @@ def test_claim_6_reads_the_improved_gpms_own_corrections(tmp_path):
     assert claim.verdict == MISSING and "0 corrections in 10 samples" in claim.measured
     assert "the improved GPM made no correction" in claim.measured and "7 corrections" not in claim.measured
     own = {("paper-timing", "stepwise"): {"corrections": 0}, ("paper-timing", "gpm-improved"): {"corrections": 12}}
-    claim = claims_of(write_store(tmp_path / "b", TIMING, diagnostics=own, resolved=RESOLVED))["6"]
+    folder = write_store(tmp_path / "b", TIMING, diagnostics=own, resolved=RESOLVED)
+    write_perf(folder, {"stepwise": (20.0, 18.0), "gpm-adaptive": (30.0, 27.0), "gpm-improved": (50.0, 45.0)})
+    claim = claims_of(folder)["6"]
     assert claim.verdict != MISSING and "12 corrections in 10 samples" in claim.measured
 
 
@@ -225,3 +227,38 @@ def test_a_methods_own_counters_reach_the_report_and_the_explorer(tmp_path):
         view.close()
     column = ID_COLUMNS.index("diagnostics")
     assert sorted(row[column] for row in payload["rows"]) == ['{"corrections": 3}', '{"corrections": 9}']
+
+
+CORRECTED = {("paper-timing", "gpm-improved"): {"corrections": 10}}
+
+
+@pytest.mark.parametrize("cpu, verdict, says", [
+    # stepwise 20 / GPM 30 = 0.67, / improved 50 = 0.40; every method at 20/18 = 1.11 of its floor
+    ({"stepwise": (20.0, 18.0), "gpm-adaptive": (30.0, 27.0), "gpm-improved": (50.0, 45.0)}, "holds",
+     "stepwise/GPM 0.67, stepwise/improved 0.40"),
+    # the same stepwise step, but 2.0× its floor: the ratio would measure code
+    ({"stepwise": (20.0, 10.0), "gpm-adaptive": (30.0, 27.0), "gpm-improved": (50.0, 45.0)}, "not measured",
+     "not judged: stepwise above 1.3× its floor"),
+    # 29 / 30 = 0.967: within the 5 % tie margin, so stepwise is not faster
+    ({"stepwise": (29.0, 26.0), "gpm-adaptive": (30.0, 27.0), "gpm-improved": (50.0, 45.0)}, "does not hold",
+     "stepwise/GPM 0.97"),
+])
+def test_claim_6_is_judged_on_interleaved_medians_of_methods_near_their_floors(tmp_path, cpu, verdict, says):
+    """Claim 6 reads redbench perf's CPU-time medians; a method far above its lean floor leaves it unjudged; a
+    ratio within the tie margin does not make stepwise faster. Figures computed by hand in the comments."""
+    folder = write_store(tmp_path / "s", TIMING, diagnostics=CORRECTED, resolved=RESOLVED)
+    write_perf(folder, cpu)
+    claim = claims_of(folder)["6"]
+    assert claim.verdict == verdict and says in claim.measured, claim.measured
+    assert "the floors' own ratios" in claim.measured
+
+
+def test_claim_6_refuses_perf_figures_of_other_code_or_none(tmp_path):
+    folder = write_store(tmp_path / "s", TIMING, diagnostics=CORRECTED, resolved=RESOLVED)
+    claim = claims_of(folder)["6"]
+    assert claim.verdict == "not measured" and "no perf.json beside the results" in claim.measured
+    write_perf(folder, {"stepwise": (20.0, 18.0), "gpm-adaptive": (30.0, 27.0), "gpm-improved": (50.0, 45.0)},
+               code_version="older")
+    claim = claims_of(folder)["6"]
+    assert claim.verdict == "not measured"
+    assert "perf.json timed code older, the latest run is code test" in claim.measured

@@ -81,6 +81,8 @@ class VelocityMethod(Method):
     * ``self.evaluator``: a private distance evaluator (``problem.distances()``);
     * ``self.data``: private Pinocchio data for FK and Jacobians;
     * ``self.q``: the current configuration (a float copy of q0);
+    * ``self.q_lower``, ``self.q_upper``, ``self.v_max``: the robot's joint limits as arrays, read once
+      (``clip`` clips to them);
     * ``self.previous_target``: the target at the path's start, so the first
       ``task_difference(problem, self.previous_target, target) / dt`` is the first ``ẋ``.
 
@@ -94,4 +96,9 @@ class VelocityMethod(Method):
         self.evaluator = problem.distances()
         self.data = self.robot.model.createData()
         self.q = np.array(q0, dtype=float)
+        self.q_lower, self.q_upper, self.v_max = self.robot.q_lower, self.robot.q_upper, self.robot.v_max
         self.previous_target = problem.target(problem.path.start)
+
+    def clip(self, q: np.ndarray) -> np.ndarray:
+        """q clipped to the joint position limits (rad, m): :func:`clip_to_limits` on the limits read at reset."""
+        return np.minimum(np.maximum(q, self.q_lower), self.q_upper)

@@ -30,10 +30,13 @@ from redbench.running.matrix import Cell
 from redbench.running.metrics import compute_metrics
 from redbench.running.simulate import simulate
 from redbench.running.store import Store
+from redbench.running.timed_on import timed_on
+from redbench.running.version import code_version
 
 DEFAULT_SCENES = ("paper-timing", "panda-spheres")
 BUILT_IN = ("stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp")
 SAME_WORK_TOLERANCE = 1e-9
+FLOOR_MARGIN = 1.3  # a method within this factor of its lean floor is timed as its algorithm, not its framework
 PINK_LABELS = ("pink (barriers)", "pink (no barriers)")
 
 
@@ -249,6 +252,7 @@ def run_perf(scenes: tuple[str, ...] = DEFAULT_SCENES, methods: tuple[str, ...] 
     results = [measure_scene(scene, methods, rounds) for scene in scenes]
     per_pair = pair_scaling(methods, max(3, rounds // 2)) if scaling else {}
     if json_path:
-        Path(json_path).write_text(json.dumps({"scenes": [asdict(r) for r in results], "us_per_pair": per_pair},
-                                              indent=2))
+        record = {"code_version": code_version(), "timed_on": timed_on(), "rounds": rounds,
+                  "floor_margin": FLOOR_MARGIN, "scenes": [asdict(r) for r in results], "us_per_pair": per_pair}
+        Path(json_path).write_text(json.dumps(record, indent=2))
     return results, per_pair

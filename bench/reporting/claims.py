@@ -125,32 +125,84 @@ def _corrections(cell) -> str:
     return "corrections not reported" if count is None else f"{count:.0f} corrections in {cell.steps:.0f} samples"
 
 
+PERF_FILE = "perf.json"  # ``redbench perf paper-timing --json DIR/perf.json``: the interleaved figures claim 6 reads
+FLOOR_MARGIN = 1.3  # a method timed within this factor of its lean floor is timed as its algorithm
+RUNTIME_TIE = 0.05  # stepwise / other within 5 % of 1 is a tie: neither is faster
+CLAIM6_METHODS = ("stepwise", "gpm-adaptive", "gpm-improved")
+
+
+def perf_figures(view: ResultsView, scene: str) -> tuple[dict | None, str]:
+    """The ``redbench perf`` figures of ``scene`` stored beside the results (``PERF_FILE``), and why not."""
+    path = view.directory / PERF_FILE
+    if not path.is_file():
+        return None, f"no {PERF_FILE} beside the results (redbench perf {scene} --json {path})"
+    record = json.loads(path.read_text())
+    if record.get("code_version") != view.run["code_version"]:
+        return None, (f"{PERF_FILE} timed code {record.get('code_version')}, the latest run is code "
+                      f"{view.run['code_version']}: rerun redbench perf {scene} --json {path}")
+    for figures in record.get("scenes", []):
+        if figures["scene"] == scene:
+            return figures, ""
+    return None, f"{PERF_FILE} has no figures for {scene}"
+
+
+def _interleaved_runtime(view: ResultsView) -> tuple[str, str]:
+    """Claim 6 on ``redbench perf``'s interleaved per-step medians (thread CPU time), judged only where
+    every method is within ``FLOOR_MARGIN`` of its lean floor; the floors' own ratio beside it."""
+    figures, why = perf_figures(view, "paper-timing")
+    if figures is None:
+        return f"not judged: {why}", MISSING
+    methods, floors, ratios = figures["methods"], figures["floors"], figures["ratios"]
+    absent = [m for m in CLAIM6_METHODS if m not in methods or m not in floors]
+    if absent:
+        return f"not judged: {PERF_FILE} has no method and floor figures for {', '.join(absent)}", MISSING
+    over_floor = {m: ratios[f"{m} / floor (cpu)"] for m in CLAIM6_METHODS}
+    cpu = {m: methods[m]["cpu_median_us"] for m in CLAIM6_METHODS}
+    floor_cpu = {m: floors[m]["cpu_median_us"] for m in CLAIM6_METHODS}
+    r_gpm, r_imp = cpu["stepwise"] / cpu["gpm-adaptive"], cpu["stepwise"] / cpu["gpm-improved"]
+    text = (f"interleaved per-step medians, thread CPU time ({figures['samples'] - 1} steps × "
+            f"{methods['stepwise']['steps'] // max(1, figures['samples'] - 1)} rounds): stepwise "
+            f"{cpu['stepwise']:.1f} µs, GPM (Eq. 1) {cpu['gpm-adaptive']:.1f} µs, improved GPM "
+            f"{cpu['gpm-improved']:.1f} µs: stepwise/GPM {r_gpm:.2f}, stepwise/improved {r_imp:.2f}; each over its "
+            f"lean floor " + ", ".join(f"{m} {over_floor[m]:.2f}×" for m in CLAIM6_METHODS)
+            + f"; the floors' own ratios {floor_cpu['stepwise'] / floor_cpu['gpm-adaptive']:.2f} and "
+            f"{floor_cpu['stepwise'] / floor_cpu['gpm-improved']:.2f}")
+    slow = [m for m in CLAIM6_METHODS if over_floor[m] > FLOOR_MARGIN]
+    if slow:
+        return (text + f"; not judged: {', '.join(slow)} above {FLOOR_MARGIN}× its floor, so the ratio would "
+                       "measure code, not algorithms"), MISSING
+    faster = r_gpm <= 1 - RUNTIME_TIE and r_imp <= 1 - RUNTIME_TIE
+    return text + f" (a ratio within {RUNTIME_TIE:.0%} of 1 is a tie)", _verdict(faster)
+
+
 def claim_runtime(view: ResultsView) -> ClaimResult:
     statement = ("Runtime for 200 parts: stepwise 0.235 s, GPM 0.328 s, improved GPM (0.1 mm) 0.623 s; judged with "
                  "the improved GPM at a tolerance where it corrects at every sample, as its 1.9× GPM runtime implies "
-                 "(paper-timing.toml says why)")
+                 "(paper-timing.toml says why), on redbench perf's interleaved CPU-time medians of methods within "
+                 f"{FLOOR_MARGIN}× of their lean floors")
     paper = "stepwise/GPM 0.72, stepwise/improved 0.38 (MATLAB, 2 GHz)"
-    cells = {m: view.ok_cell("paper-timing", m) for m in ("stepwise", "gpm-adaptive", "gpm-improved")}
+    cells = {m: view.ok_cell("paper-timing", m) for m in CLAIM6_METHODS}
     if any(c is None for c in cells.values()):
         wanted = ", ".join(f"paper-timing/{m}" for m, c in cells.items() if c is None)
         return ClaimResult("6", statement, paper, f"no ok cell {wanted}", MISSING)
     at_paper = view.ok_cell("paper-timing", "gpm-improved", tolerance=1e-4)
     t = {m: c.total_s for m, c in cells.items()}
-    r_gpm, r_imp = t["stepwise"] / t["gpm-adaptive"], t["stepwise"] / t["gpm-improved"]
     tolerance = json.loads(cells["gpm-improved"].resolved_params or "{}").get("tolerance")
     shown_tolerance = "an unrecorded tolerance" if tolerance is None else f"{tolerance * 1e3:.2g} mm"
     improved = cells["gpm-improved"]
     corrected = improved.diagnostics.get("corrections", 0) > 0
-    measured = (f"stepwise {t['stepwise'] * 1e3:.2f} ms, GPM (Eq. 1) {t['gpm-adaptive'] * 1e3:.2f} ms, improved GPM "
-                f"{t['gpm-improved'] * 1e3:.2f} ms at {shown_tolerance} ({_corrections(improved)}) (sum of "
-                f"per-step medians, one run): stepwise/GPM {r_gpm:.2f}, stepwise/improved {r_imp:.2f}, "
-                f"improved/GPM {t['gpm-improved'] / t['gpm-adaptive']:.2f}")
+    verdict_text, verdict = _interleaved_runtime(view)
+    measured = (f"Verdict on {verdict_text}. The harness's cells, for reference (sum of per-step wall medians, one "
+                f"run each): stepwise {t['stepwise'] * 1e3:.2f} ms, GPM (Eq. 1) {t['gpm-adaptive'] * 1e3:.2f} ms, "
+                f"improved GPM {t['gpm-improved'] * 1e3:.2f} ms at {shown_tolerance} ({_corrections(improved)}): "
+                f"stepwise/GPM {t['stepwise'] / t['gpm-adaptive']:.2f}, stepwise/improved "
+                f"{t['stepwise'] / t['gpm-improved']:.2f}")
     if at_paper is not None:
         measured += (f"; at the paper's 0.1 mm: {_corrections(at_paper)}, {at_paper.total_s * 1e3:.2f} ms "
                      f"(improved/GPM {at_paper.total_s / t['gpm-adaptive']:.2f})")
     if not corrected:
         return ClaimResult("6", statement, paper, measured + "; the improved GPM made no correction", MISSING)
-    return ClaimResult("6", statement, paper, measured, _verdict(r_gpm < 1 and r_imp < 1))
+    return ClaimResult("6", statement, paper, measured, verdict)
 
 
 def _k_cells(view: ResultsView, scene: str, method: str, ks) -> list | None:
