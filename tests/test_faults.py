@@ -74,7 +74,14 @@ def test_timeout_bounds_a_cell_that_never_reaches_its_first_step(tmp_path):
 
 
 @pytest.mark.slow
-def test_stuck_and_dying_cells_under_dask(tmp_path):
+@pytest.mark.parametrize("batched", [False, True])
+def test_stuck_and_dying_cells_under_dask(tmp_path, monkeypatch, batched):
+    """Batched, the three cells go as one task: it times out (the hang), is run again cell by cell, and each
+    cell gets its own status, as unbatched."""
+    from redbench.running import runner
+
+    if batched:
+        monkeypatch.setattr(runner, "_batches", lambda cells, workers: [tuple(cells)])
     matrix = load_matrix(fault_matrix(tmp_path, ["hangs", "exits", "gpm"]))
     run_matrix(matrix, tmp_path / "out", executor="dask", workers=2, timeout=1.0, progress=False)
     rows = statuses(tmp_path / "out")

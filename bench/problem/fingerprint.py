@@ -18,7 +18,7 @@ def _digest(*values) -> str:
     h = hashlib.sha256()
     for value in values:
         if isinstance(value, np.ndarray):
-            h.update(str(value.dtype).encode() + str(value.shape).encode())
+            h.update(value.dtype.str.encode() + str(value.shape).encode())
             h.update(np.ascontiguousarray(value).tobytes())
         else:
             h.update(repr(value).encode())

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 import traceback
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,6 +98,52 @@ def _diagnostics(method) -> dict:
             if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)}
 
 
+PROBLEM_CACHE_SIZE = 8  # problems a worker keeps: a family instance's cells (one per method) load it once
+_problems: OrderedDict[tuple[str, str], tuple[object, dict]] = OrderedDict()
+_method_classes: dict[str, type] = {}
+
+
+def reference_problem(cell: Cell):
+    """``(problem, fingerprint)``: the harness's own problem for the cell's scene, loaded once per process and
+    scene content (``cell.scene_digest``) and reused while its fingerprint is the one it was loaded with (the
+    harness hands methods private copies only, so a changed fingerprint means a defect: it is loaded afresh)."""
+    from redbench.problem.problem import load_problem
+
+    key = (cell.scene_path, cell.scene_digest)
+    if cell.scene_digest and key in _problems:
+        problem, fingerprint = _problems[key]
+        if problem_fingerprint(problem) == fingerprint:
+            _problems.move_to_end(key)
+            return problem, fingerprint
+    problem = load_problem(cell.scene_path)
+    fingerprint = problem_fingerprint(problem)
+    if cell.scene_digest:
+        _problems[key] = (problem, fingerprint)
+        while len(_problems) > PROBLEM_CACHE_SIZE:
+            _problems.popitem(last=False)
+    return problem, fingerprint
+
+
+def method_class(cell: Cell) -> type:
+    """The cell's method class: from its plugin files, or the installed entry point (found once per process:
+    a module, once imported, is not imported again, so the lookup cannot change within a process)."""
+    from redbench.method.registry import get_method, load_plugin_file
+
+    if cell.plugins:
+        plugins = {}
+        for plugin in cell.plugins:
+            plugins.update(load_plugin_file(plugin))
+        return get_method(cell.method, plugins)
+    if cell.method not in _method_classes:
+        _method_classes[cell.method] = get_method(cell.method)
+    return _method_classes[cell.method]
+
+
+def run_cells(cells: tuple[Cell, ...], timeout: float | None = None) -> list[CellResult]:
+    """:func:`run_cell` for each of several cells in turn (one Dask task carries a batch)."""
+    return [run_cell(cell, timeout) for cell in cells]
+
+
 def non_finite_metrics(metrics: dict) -> list[str]:
     """The names of the metrics that are not finite numbers."""
     return [name for name, value in metrics.items() if value is None or not math.isfinite(value)]
@@ -109,21 +156,14 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
     (``Problem.private_copy``): the measurements use the harness's own robot, geometry and
     criterion, whatever a method does to its copy; a method that changed its copy fails the cell,
     naming what it changed. A non-finite metric fails the cell too, naming the metric."""
-    from redbench.method.registry import get_method, load_plugin_file
-    from redbench.problem.problem import load_problem
-
     start = time.monotonic()
     deadline = start + timeout if timeout else None
     wall = lambda: time.monotonic() - start  # noqa: E731
     failed = lambda message: CellResult(cell.key, "failed", message, None, None, wall())  # noqa: E731
     try:
-        plugins = {}
-        for plugin in cell.plugins:
-            plugins.update(load_plugin_file(plugin))
-        reference = load_problem(cell.scene_path)
-        pristine = problem_fingerprint(reference)
+        reference, pristine = reference_problem(cell)
         params = cell.resolved_params or {**reference.method_defaults(cell.method), **cell.params}
-        cls = get_method(cell.method, plugins)
+        cls = method_class(cell)
         make = lambda: cls(**params)  # noqa: E731
         method = make()
         reason = type(method).cannot_run(reference.private_copy())

@@ -67,6 +67,7 @@ class Cell:
     resolved_params: dict[str, Any] = field(default_factory=dict)  # every value used (defaults included)
     method_origin: str = ""  # built-in, an installed distribution, or a file
     keep_series: bool = True  # store the per-sample series (False: metrics only, a family's later instances)
+    scene_digest: str = ""  # sha256 of the scene's content: a worker may reuse a problem it loaded for it
 
     @property
     def id(self) -> str:
@@ -285,6 +286,7 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
             except RedbenchError as exc:
                 raise group.fail("scenes", str(exc)) from None
             content, defaults = scene_cache[scene_path]
+            digest = hashlib.sha256(content).hexdigest()
             instance = instance_paths[scene][1] if scene in instance_paths else None
             keep_series = instance is None or instance < series_count
             for m in method_list:
@@ -298,7 +300,7 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                                     str(scene_path) if instance is None else instance_paths[scene][0], m, combo, r,
                                     group_timing, key,
                                     plugins, resolved, source.origin if source else f"unavailable: {unavailable[m]}",
-                                    keep_series)
+                                    keep_series, digest)
                         if any(fnmatch.fnmatch(cell.id, pat) for pat in exclude):
                             continue
                         same = cell_id_key(cell)

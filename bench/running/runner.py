@@ -79,14 +79,28 @@ def _inline(cells: list[Cell], timeout: float | None) -> Iterator[tuple[Cell, Ce
         yield cell, run_cell(cell, timeout)
 
 
+DASK_BATCH = 8  # cells per Dask task: a task's round trip costs about what a small cell does
+
+
+def _batches(cells: list[Cell], workers: int) -> list[tuple[Cell, ...]]:
+    """Consecutive cells (the matrix's order keeps a scene's cells together, so a worker loads its problem
+    once) in batches of up to ``DASK_BATCH``, smaller where there are few cells per worker."""
+    size = max(1, min(DASK_BATCH, len(cells) // (4 * max(1, workers))))
+    return [tuple(cells[i:i + size]) for i in range(0, len(cells), size)]
+
+
 def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str | None
           ) -> Iterator[tuple[Cell, CellResult]]:
-    """Cells as Dask tasks, one at a time per worker: each is handed to an idle worker, so its
-    deadline counts from its start. A task past its hard deadline is cancelled and its worker
-    restarted (the cell is ``timeout``); a task whose worker died is ``crashed`` (a LocalCluster
-    does not retry it; an external scheduler's ``allowed-failures`` decides)."""
+    """Cells as Dask tasks, one task at a time per worker, each task a batch of consecutive cells
+    (``run_cells``): each is handed to an idle worker, so its cells' deadlines count from their start. A
+    task past its hard deadline (one cell's, times the batch's cells) is cancelled and its worker
+    restarted; a batch that timed out or whose worker died is run again cell by cell, so the cell that
+    hangs is ``timeout`` and the one that kills its worker ``crashed`` (a LocalCluster does not retry a
+    task; an external scheduler's ``allowed-failures`` decides), and the others their own results."""
     import dask
     from dask.distributed import Client, LocalCluster, wait
+
+    from redbench.running.cell import run_cells
 
     cluster = None
     try:
@@ -103,8 +117,8 @@ def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str
         raise RedbenchError(f"cannot reach the Dask scheduler {scheduler or '(local)'}: {type(exc).__name__}: "
                             f"{str(exc)[:200]}") from None
     limit = hard_deadline(timeout)
-    pending = list(reversed(cells))
-    running: dict = {}  # future -> (cell, worker address, start)
+    pending = list(reversed(_batches(cells, len(client.scheduler_info()["workers"]) or workers)))
+    running: dict = {}  # future -> (batch, worker address, start)
     submitted = 0
     try:
         while pending or running:
@@ -116,32 +130,43 @@ def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str
             for address in idle:
                 if not pending:
                     break
-                cell = pending.pop()
+                batch = pending.pop()
                 submitted += 1
-                future = client.submit(run_cell, cell, timeout, key=f"cell-{cell.key}-{submitted}", pure=False,
+                future = client.submit(run_cells, batch, timeout, key=f"cells-{batch[0].key}-{submitted}", pure=False,
                                        workers=[address], allow_other_workers=True)
-                running[future] = (cell, address, time.monotonic())
+                running[future] = (batch, address, time.monotonic())
             try:
                 done = wait(list(running), timeout=0.1, return_when="FIRST_COMPLETED").done
             except TimeoutError:
                 done = set()
             for future in done:
-                cell, _, start = running.pop(future)
+                batch, _, start = running.pop(future)
                 try:
-                    yield cell, future.result()
+                    results = future.result()
                 except Exception as exc:
-                    yield cell, CellResult(cell.key, "crashed", f"the Dask worker died or the task failed: "
-                                           f"{type(exc).__name__}: {exc}", None, None, time.monotonic() - start)
+                    if len(batch) > 1:  # find the cell that failed the task: run them one by one
+                        pending += [(cell,) for cell in reversed(batch)]
+                        continue
+                    yield batch[0], CellResult(batch[0].key, "crashed", f"the Dask worker died or the task failed: "
+                                               f"{type(exc).__name__}: {exc}", None, None, time.monotonic() - start)
+                    continue
+                yield from zip(batch, results)
             now = time.monotonic()
-            for future, (cell, address, start) in list(running.items()):
-                if limit is None or now - start < limit:
+            for future, (batch, address, start) in list(running.items()):
+                if limit is None or now - start < limit * len(batch):
                     continue
                 del running[future]
                 future.cancel()
-                client.restart_workers([address], raise_for_error=False)
+                try:
+                    client.restart_workers([address], raise_for_error=False)
+                except KeyError:  # the worker is gone already (it died; Dask started another)
+                    pass
+                if len(batch) > 1:
+                    pending += [(cell,) for cell in reversed(batch)]
+                    continue
                 message = (f"cell did not finish within its time limit ({timeout:g} s); its Dask worker was "
                            f"restarted after {now - start:.3g} s")
-                yield cell, CellResult(cell.key, "timeout", message, None, None, now - start)
+                yield batch[0], CellResult(batch[0].key, "timeout", message, None, None, now - start)
     finally:
         client.close()
         if cluster is not None:
