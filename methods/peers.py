@@ -10,8 +10,11 @@ geometry model it is handed: here the scene's robot–obstacle pairs). ``e_f = l
 frame task's body-twist error to the target pose (position of the path sample; orientation held at
 q0's for the position tasks, with orientation cost 0), ``J_f = −Jlog6(T_t⁻¹ T_b) J_b``, ``W_f`` the
 position cost (``[1, 1, 0]`` for a planar ``xy`` task: z is free) and the orientation cost;
-``e_p = q − q0``. What pink cannot express: the paper's H_v criterion (the barrier keeps distances
-above d_min, it does not optimise them), and exact tracking.
+``e_p = q − q0``. With ``closest_pairs = N`` the barrier holds the N closest pairs at each solve (pink's
+``n_collision_pairs``, documented for exactly this): pink computes each pair's Jacobian row in Python, so
+its cost grows with the pairs it holds, while pairs far away never bind. What pink cannot express: the
+paper's H_v criterion (the barrier keeps distances above d_min, it does not optimise them), and exact
+tracking.
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ class PinkIK(Method):
         Param("safe_displacement_gain", float, 0.0, "", "the barrier's safe displacement gain (1.0 pins the arm)",
               low=0.0),
         Param("d_min", float, 2e-4, "m", "distance the barrier keeps (the QP IK's d_s)", low=0.0),
+        Param("closest_pairs", int, 0, "", "N: the barrier holds the N closest robot-obstacle pairs (pink's "
+              "n_collision_pairs; 0: every pair)", low=0),
         Param("substep", float, 0.01, "s", "internal period, as the QP IK's: a longer sample is split", low=1e-5),
         PERIOD_PARAM,
     )
@@ -65,7 +70,9 @@ class PinkIK(Method):
         self.posture = PostureTask(cost=p["posture_cost"])
         self.posture.set_target(np.array(q0, float))
         self.start = self.configuration.get_transform_frame_to_world(self.frame).copy()
-        self.barriers = [SelfCollisionBarrier(n_collision_pairs=len(geometry.collisionPairs), gain=p["barrier_gain"],
+        pairs = len(geometry.collisionPairs)
+        pairs = min(pairs, p["closest_pairs"]) if p["closest_pairs"] else pairs
+        self.barriers = [SelfCollisionBarrier(n_collision_pairs=pairs, gain=p["barrier_gain"],
                                               safe_displacement_gain=p["safe_displacement_gain"],
                                               d_min=p["d_min"])] if p["barriers"] else None
         self.previous = problem.target(problem.path.start)
@@ -147,6 +154,8 @@ class DrakeDiffIK(Method):
     requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
     params = (
         Param("joint_centering_gain", float, 0.0, "1/s", "K: pull towards q0 in the null space", low=0.0),
+        Param("substep", float, 0.01, "s", "internal period, as the QP IK's and pink's: a longer sample is split "
+              "into sub-steps towards interpolated targets", low=1e-5),
         PERIOD_PARAM,
     )
 
@@ -173,27 +182,47 @@ class DrakeDiffIK(Method):
         flags = {"xy": [False, False, False, True, True, False], "xyz": [False] * 3 + [True] * 3, "pose": [True] * 6}
         self.params.set_end_effector_velocity_flag(flags[problem.task_space])
         self.solved = DifferentialInverseKinematicsStatus.kSolutionFound
+        self.stuck = DifferentialInverseKinematicsStatus.kStuck
+        self.stuck_steps = 0
+        self.problem = problem
+        self.previous = problem.target(problem.path.start)
         self.positions = np.zeros(n)
         self.positions[self.index] = q0
         self.params.set_nominal_joint_position(self.positions.copy())
         self.plant.SetPositions(self.context, self.positions)
         self.start = self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), self.frame)
 
+    def diagnostics(self) -> dict[str, float]:
+        """The sub-steps at which Drake reported ``kStuck`` (and the velocity it returned was integrated)."""
+        return {"stuck_steps": self.stuck_steps}
+
     def step(self, target, t: float, dt: float) -> np.ndarray:
+        n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
+        for j in range(1, n + 1):
+            goal = target if j == n else interpolate_target(self.problem, self.previous, target, j / n)
+            self.sub_step(goal, t - dt + j * dt / n, dt / n)
+        self.previous = target
+        return self.positions[self.index].copy()
+
+    def sub_step(self, goal, t: float, dt: float) -> None:
+        """One ``DoDifferentialInverseKinematics`` towards ``goal`` over ``dt`` (s). ``kStuck`` (the QP's
+        velocity is much smaller than asked for) keeps integrating the velocity returned, as Drake's own
+        ``DifferentialInverseKinematicsIntegrator`` does; ``kNoSolution`` fails the cell."""
         from pydrake.math import RigidTransform
         from pydrake.multibody.inverse_kinematics import DoDifferentialInverseKinematics
 
-        if isinstance(target, pin.SE3):
-            desired = RigidTransform(target.homogeneous)
+        if isinstance(goal, pin.SE3):
+            desired = RigidTransform(goal.homogeneous)
         else:
-            desired = RigidTransform(self.start.rotation(), _task_position(self.start.translation(), target))
+            desired = RigidTransform(self.start.rotation(), _task_position(self.start.translation(), goal))
         self.params.set_time_step(dt)
         self.plant.SetPositions(self.context, self.positions)
         result = DoDifferentialInverseKinematics(self.plant, self.context, desired, self.frame, self.params)
-        if result.status != self.solved:
+        if result.status == self.stuck:
+            self.stuck_steps += 1
+        elif result.status != self.solved:
             raise MethodFailure(f"Drake DiffIK: {result.status.name} at t = {t:.4g} s")
         self.positions = self.positions + np.asarray(result.joint_velocities) * dt
-        return self.positions[self.index].copy()
 
 
 def _drake_shape(shape, minimum_radius: float = 1e-6):
@@ -215,8 +244,9 @@ def _drake_shape(shape, minimum_radius: float = 1e-6):
 
 class DrakeIK(Method):
     name = "drake-ik"
-    summary = ("Drake InverseKinematics per sample: position (or pose) constraint at the target, minimum-distance "
-               "constraint to the scene's obstacles, cost on |q - q_prev|^2, warm start (H_v not expressed)")
+    summary = ("Drake InverseKinematics per sample, one program per run updated per sample: position (or pose) "
+               "constraint at the target, minimum-distance constraint to the scene's obstacles, cost on "
+               "|q - q_prev|^2, warm start (H_v not expressed)")
     requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
     params = (
         Param("solver", str, "snopt", "", "snopt or ipopt (both in the drake wheel)", choices=("snopt", "ipopt")),
@@ -264,32 +294,52 @@ class DrakeIK(Method):
         plant.SetPositions(self.plant_context, self.positions)
         self.start = plant.CalcRelativeTransform(self.plant_context, plant.world_frame(), self.frame)
 
-    def step(self, target, t: float, dt: float) -> np.ndarray:
-        from pydrake.math import RotationMatrix
+        self._build_program()
+
+    def _build_program(self) -> None:
+        """One program for the run (the shape of Drake's IK examples, built once): the minimum-distance
+        constraint, the position constraint and the cost ``|q − q_prev|²``, whose bounds and coefficients
+        :meth:`step` updates per sample; a pose task's orientation constraint is replaced per sample (Drake's
+        ``OrientationConstraint`` takes its target at construction)."""
         from pydrake.multibody.inverse_kinematics import InverseKinematics
         from pydrake.solvers import IpoptSolver, SnoptSolver
 
         plant, p = self.plant, self.p
+        self.ik = InverseKinematics(plant, self.plant_context)
+        self.q = self.ik.q()
+        unbounded = np.full(3, np.inf)
+        self.position = self.ik.AddPositionConstraint(self.frame, np.zeros(3), plant.world_frame(), -unbounded,
+                                                      unbounded)
+        self.ik.AddMinimumDistanceLowerBoundConstraint(p["min_distance"], p["influence"])
+        self.program = self.ik.get_mutable_prog()
+        self.cost = self.program.AddQuadraticErrorCost(np.eye(len(self.positions)), self.positions, self.q)
+        self.orientation = None
+        self.solver = SnoptSolver() if p["solver"] == "snopt" else IpoptSolver()
+
+    def step(self, target, t: float, dt: float) -> np.ndarray:
+        from pydrake.math import RotationMatrix
+
+        plant, p = self.plant, self.p
         plant.SetPositions(self.plant_context, self.positions)
-        ik = InverseKinematics(plant, self.plant_context)
-        q = ik.q()
         if isinstance(target, pin.SE3):
             position = np.asarray(target.translation)
-            ik.AddOrientationConstraint(self.frame, RotationMatrix(), plant.world_frame(),
-                                        RotationMatrix(np.asarray(target.rotation)), 1e-6)
+            if self.orientation is not None:
+                self.program.RemoveConstraint(self.orientation)
+            self.orientation = self.ik.AddOrientationConstraint(self.frame, RotationMatrix(), plant.world_frame(),
+                                                                RotationMatrix(np.asarray(target.rotation)), 1e-6)
         else:
             position = _task_position(self.start.translation(), target)
         lower, upper = position - p["tolerance"], position + p["tolerance"]
         if self.problem.task_space == "xy":  # the height is free for a planar task
             lower[2], upper[2] = -np.inf, np.inf
-        ik.AddPositionConstraint(self.frame, np.zeros(3), plant.world_frame(), lower, upper)
-        ik.AddMinimumDistanceLowerBoundConstraint(p["min_distance"], p["influence"])
-        program = ik.get_mutable_prog()
-        program.AddQuadraticErrorCost(np.eye(len(self.positions)), self.positions, q)
-        program.SetInitialGuess(q, self.positions)
-        solver = SnoptSolver() if p["solver"] == "snopt" else IpoptSolver()
-        result = solver.Solve(program, self.positions, None)
+        self.position.evaluator().UpdateLowerBound(lower)
+        self.position.evaluator().UpdateUpperBound(upper)
+        # |q − q_prev|² = ½ qᵀ(2I)q − 2 q_prevᵀ q + q_prevᵀ q_prev
+        self.cost.evaluator().UpdateCoefficients(2.0 * np.eye(len(self.positions)), -2.0 * self.positions,
+                                                 float(self.positions @ self.positions))
+        self.program.SetInitialGuess(self.q, self.positions)
+        result = self.solver.Solve(self.program, self.positions, None)
         if not result.is_success():
             raise MethodFailure(f"Drake IK ({p['solver']}): {result.get_solution_result()} at t = {t:.4g} s")
-        self.positions = result.GetSolution(q)
+        self.positions = result.GetSolution(self.q)
         return self.positions[self.index].copy()
