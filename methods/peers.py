@@ -34,6 +34,17 @@ class PinkIK(Method):
     summary = ("pink's QP differential IK: frame task, posture task, limits, collision barrier over the scene's "
                "pairs (H_v not expressed)")
     requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pink",), install_hint=PEERS_HINT)
+    departures = (
+        "SelfCollisionBarrier safe_displacement_gain 0 (pink's default 1.0): at 1.0 the safe displacement pulls the "
+        "arm off the path, S1 and S2 end-point errors 54.9 and 64.5 mm",
+        "barrier gain 10 (pink's default 1.0): at 1.0 the barrier stalls the window task",
+        "barrier d_min 0.2 mm (pink's default 20 mm): the QP IK's d_s, so both keep the same distance",
+        "10 ms sub-steps towards interpolated targets (pink integrates one solve_ik per call): as the QP IK, on "
+        "scenes sampled at 100 ms",
+        "posture task towards q0 at cost 1e-3 (pink's examples add a posture task; its cost is the user's)",
+        "closest_pairs 0: the barrier over every robot-obstacle pair (pink's examples); closest_pairs = N holds the N "
+        "closest (pink's n_collision_pairs), the same trajectory at less cost",
+    )
     params = (
         Param("solver", str, "daqp", "", "qpsolvers solver (daqp, as the QP IK)"),
         Param("position_cost", float, 1.0, "cost/m", "weight of the frame task's position error"),
@@ -97,7 +108,7 @@ class PinkIK(Method):
         self.task.set_target(self.target_pose(goal))
         try:
             velocity = self.pink.solve_ik(self.configuration, [self.task, self.posture], dt, solver=self.p["solver"],
-                                          damping=self.p["damping"], barriers=self.barriers, safety_break=False)
+                                          damping=self.p["damping"], barriers=self.barriers)
         except self.pink.exceptions.PinkError as exc:
             raise MethodFailure(f"pink: {type(exc).__name__}: {exc}") from None
         self.configuration.update(self.configuration.integrate(velocity, dt))
@@ -152,6 +163,14 @@ class DrakeDiffIK(Method):
     summary = ("Drake's DoDifferentialInverseKinematics on the same URDF: end-effector pose feedback, joint "
                "position and velocity limits (obstacles and H_v not expressed)")
     requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
+    departures = (
+        "10 ms sub-steps towards interpolated targets (DoDifferentialInverseKinematics is one solve per call): as the "
+        "QP IK and pink; at one solve per 100 ms sample S1's error is 0.164 mm instead of 0.0016 mm (the peers "
+        "matrix runs both)",
+        "kStuck integrates the velocity returned, as Drake's DifferentialInverseKinematicsIntegrator does (counted "
+        "in the diagnostics); kNoSolution fails the cell",
+        "no obstacles: DoDifferentialInverseKinematics has no collision constraint",
+    )
     params = (
         Param("joint_centering_gain", float, 0.0, "1/s", "K: pull towards q0 in the null space", low=0.0),
         Param("substep", float, 0.01, "s", "internal period, as the QP IK's and pink's: a longer sample is split "
@@ -248,6 +267,11 @@ class DrakeIK(Method):
                "constraint at the target, minimum-distance constraint to the scene's obstacles, cost on "
                "|q - q_prev|^2, warm start (H_v not expressed)")
     requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
+    departures = (
+        "minimum distance 0.2 mm and influence 20 mm: the QP IK's d_s and d_i (Drake's examples choose their own)",
+        "the position constraint a box of ±1e-7 m and the orientation within 1e-6 rad (exact IK within SNOPT's "
+        "tolerances)",
+    )
     params = (
         Param("solver", str, "snopt", "", "snopt or ipopt (both in the drake wheel)", choices=("snopt", "ipopt")),
         Param("min_distance", float, 2e-4, "m", "lower bound on every robot-obstacle distance (the QP IK's d_s)",

@@ -59,6 +59,14 @@ def test_pink_through_redbench_run(tmp_path):
                            "--strict"], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "pink" in proc.stdout
+    # the report says where pink's set-up departs from pink's defaults, and the built-in QP IK has no such row
+    from redbench.reporting.report import build_report
+
+    build_report(tmp_path / "o")
+    text = (tmp_path / "o" / "report.md").read_text()
+    section = text.split("Peers' set-up: where it departs", 1)[1].split("\n\n", 2)[1]
+    assert "| pink | SelfCollisionBarrier safe_displacement_gain 0 (pink's default 1.0)" in section
+    assert "| qp |" not in section
 
 
 def test_without_pink_the_method_says_how_to_get_it(monkeypatch):
@@ -74,7 +82,7 @@ def test_one_drake_diffik_step_is_the_least_norm_velocity_by_pinocchio():
     V = (p_desired − p)/dt, so v = J⁺V with Pinocchio's translational Jacobian."""
     pytest.importorskip("pydrake")
     problem = redbench.load_problem("panda-spheres")
-    method = make_method("drake-diffik", problem)
+    method = make_method("drake-diffik", problem, substep=1.0)  # one solve per sample
     method.reset(problem, problem.q0.copy())
     samples = problem.samples
     target, dt = problem.target(samples.points[1]), float(samples.times[1] - samples.times[0])
@@ -114,3 +122,71 @@ def test_drake_ik_with_ipopt_and_the_conformance_kit():
     problem = redbench.load_problem("paper-s2")
     redbench.check_method(lambda: make_method("drake-ik", problem, solver="ipopt"), problem,
                           tracking_tolerance=1e-6)
+
+
+def test_pink_with_its_closest_pairs_holds_fewer_rows_and_moves_the_same():
+    """pink's n_collision_pairs = N keeps the N closest pairs: on the Panda (38 pairs) N = 4 gives the same
+    trajectory as every pair (the far ones never bind), with a 4-row barrier."""
+    problem = redbench.load_problem("panda-spheres")
+    every = redbench.simulate(problem, make_method("pink", problem))
+    method = make_method("pink", problem, closest_pairs=4)
+    closest = redbench.simulate(problem, method)
+    assert method.barriers[0].dim == 4 and len(problem.distance_model.pair_offsets) == 38
+    np.testing.assert_array_equal(closest.q, every.q)
+
+
+def test_drake_diffik_sub_steps_like_the_qp_ik():
+    """paper-s1's 100 ms samples: at 10 ms sub-steps (the default) the first sub-step is Drake's least-norm
+    velocity towards the interpolated target (J⁺V by Pinocchio over 10 ms), and the end-point error falls more
+    than tenfold against one solve per sample."""
+    pytest.importorskip("pydrake")
+    from redbench.method.toolkit import interpolate_target
+
+    problem = redbench.load_problem("paper-s1")
+    method = make_method("drake-diffik", problem)
+    method.reset(problem, problem.q0.copy())
+    samples = problem.samples
+    first = interpolate_target(problem, problem.target(problem.path.start), problem.target(samples.points[1]), 0.1)
+    method.sub_step(first, 0.01, 0.01)
+    robot = problem.robot
+    J = robot.task_jacobian(problem.q0, "xy")
+    v = J.T @ np.linalg.solve(J @ J.T, (first - robot.task_value(problem.q0, "xy")) / 0.01)
+    np.testing.assert_allclose((method.positions[method.index] - problem.q0) / 0.01, v, atol=1e-6)
+
+    def worst(**params):
+        q = redbench.simulate(problem, make_method("drake-diffik", problem, **params)).q
+        return max(np.linalg.norm(robot.task_value(qk, "xy") - problem.target(p)) for qk, p in zip(q, samples.points))
+
+    assert worst() < worst(substep=1.0) / 10
+
+
+def test_drake_ik_one_program_per_run_equals_a_program_per_sample():
+    """The run's one program, its bounds and cost updated, against Drake's IK built afresh at every sample (the
+    shape of Drake's examples), on the first samples of paper-s1."""
+    pytest.importorskip("pydrake")
+    from pydrake.multibody.inverse_kinematics import InverseKinematics
+    from pydrake.solvers import SnoptSolver
+
+    problem = redbench.load_problem("paper-s1")
+    method = make_method("drake-ik", problem)
+    method.reset(problem, problem.q0.copy())
+    fresh = np.array(method.positions)
+    samples = problem.samples
+    for k in range(1, 11):
+        t, dt = float(samples.times[k]), float(samples.times[k] - samples.times[k - 1])
+        ours = method.step(problem.target(samples.points[k]), t, dt)
+        plant, context = method.plant, method.plant_context
+        plant.SetPositions(context, fresh)
+        ik = InverseKinematics(plant, context)
+        position = np.append(problem.target(samples.points[k]), 0.0)
+        tol = method.p["tolerance"]
+        ik.AddPositionConstraint(method.frame, np.zeros(3), plant.world_frame(),
+                                 np.array([position[0] - tol, position[1] - tol, -np.inf]),
+                                 np.array([position[0] + tol, position[1] + tol, np.inf]))
+        ik.AddMinimumDistanceLowerBoundConstraint(method.p["min_distance"], method.p["influence"])
+        prog = ik.get_mutable_prog()
+        prog.AddQuadraticErrorCost(np.eye(len(fresh)), fresh, ik.q())
+        result = SnoptSolver().Solve(prog, fresh, None)
+        assert result.is_success()
+        fresh = result.GetSolution(ik.q())
+        np.testing.assert_allclose(ours, fresh[method.index], atol=1e-9)

@@ -103,6 +103,8 @@ class Method(ABC):
     Class attributes:
         name: the registry name (``redbench list methods``, matrices, the store).
         summary: one line shown by ``redbench list methods`` and in reports.
+        departures: for a method that wraps a library (a peer), each place where its set-up departs from the
+            library's documented defaults or examples, and why (shown in reports); empty where none.
         params: the parameters, validated at construction into ``self.p`` (name → value).
         requires: what the method needs (:class:`Requirements`).
 
@@ -114,6 +116,7 @@ class Method(ABC):
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
+    departures: ClassVar[tuple[str, ...]] = ()
     params: ClassVar[tuple[Param, ...]] = ()
     requires: ClassVar[Requirements] = Requirements()
 

@@ -37,7 +37,10 @@ DEFAULT_SCENES = ("paper-timing", "panda-spheres")
 BUILT_IN = ("stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp")
 SAME_WORK_TOLERANCE = 1e-9
 FLOOR_MARGIN = 1.3  # a method within this factor of its lean floor is timed as its algorithm, not its framework
-PINK_LABELS = ("pink (barriers)", "pink (no barriers)")
+PINK_CLOSEST = 4  # pink's barrier over the 4 closest pairs: the same trajectory as every pair (tests/test_peers.py)
+PINK_SETUPS = {"pink (barriers)": {"barriers": True}, f"pink ({PINK_CLOSEST} closest pairs)":
+               {"barriers": True, "closest_pairs": PINK_CLOSEST}, "pink (no barriers)": {"barriers": False}}
+PINK_LABELS = tuple(PINK_SETUPS)
 
 
 @dataclass
@@ -154,9 +157,9 @@ def measure_scene(scene: str, methods: tuple[str, ...] = BUILT_IN, rounds: int =
     if any(label == "qp" for label, _ in contestants) and pink_reason is None:
         # the suite's own pink peer, with the QP IK's solver and d_s as its barrier's d_min
         qp = make_method("qp", problem)
-        for label, barriers in zip(PINK_LABELS, (True, False)):
-            contestants.append((label, lambda barriers=barriers: _step_times(problem, make_method(
-                "pink", problem, solver=qp.p["solver"], d_min=qp.p["d_safety"], barriers=barriers), samples)))
+        for label, setup in PINK_SETUPS.items():
+            contestants.append((label, lambda setup=setup: _step_times(problem, make_method(
+                "pink", problem, solver=qp.p["solver"], d_min=qp.p["d_safety"], **setup), samples)))
     times: dict[str, tuple[list[int], list[int]]] = {label: ([], []) for label, _ in contestants}
     for round_ in range(rounds + 1):
         for label, run in contestants:

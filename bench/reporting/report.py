@@ -213,6 +213,17 @@ def methods_table(view: ResultsView, cells: pd.DataFrame) -> Table:
                  ["method", "what it is", "parameters used", "origin"], rows)
 
 
+def departures_table(view: ResultsView) -> Table | None:
+    """Per peer in the run, where its set-up departs from its library's documented defaults or examples, and
+    why (the method's ``departures``, recorded with the run); None if no method declares any."""
+    departures = view.run["environment"].get("method_departures", {})
+    rows = [[method, item] for method in sorted(departures) for item in departures[method]]
+    if not rows:
+        return None
+    return Table("Peers' set-up: where it departs from the library's own defaults and examples, and why",
+                 ["method", "departure and reason"], rows)
+
+
 def diagnostics_table(cells: pd.DataFrame) -> Table | None:
     """What the methods reported about their own runs (``Method.diagnostics``), per method and counter over the
     ok cells: how many cells reported it, its median, smallest and largest value; None if none reported."""
@@ -269,6 +280,9 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
         doc.add(Heading("Summary"))
         if not cells.empty:
             doc.add(methods_table(view, cells))
+            departures = departures_table(view)
+            if departures is not None:
+                doc.add(departures)
             doc.add(summary_table(cells))
             singles = [scene for scene in sorted(cells.scene.unique()) if family_of(scene) == scene]
             if singles:
