@@ -261,6 +261,27 @@ def _drake_shape(shape, minimum_radius: float = 1e-6):
     raise MethodFailure(f"Drake IK: no Drake shape for coal {kind}")
 
 
+def register_scene_geometry(plant, problem) -> list:
+    """Register the robot's own coal shapes on its Drake bodies and the scene's obstacles on the world body
+    (``_drake_shape``), before ``Finalize``; returns the robot's geometry ids."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.plant import CoulombFriction
+
+    robot, friction = problem.robot, CoulombFriction(0.5, 0.5)
+    robot_ids = []
+    for i, geom in enumerate(robot.collision_model.geometryObjects):  # the robot's own coal shapes
+        body_frame = next(f for f in robot.model.frames if f.parentJoint == geom.parentJoint and f.type == pin.BODY)
+        X = body_frame.placement.actInv(geom.placement)
+        robot_ids.append(plant.RegisterCollisionGeometry(
+            plant.GetBodyByName(body_frame.name), RigidTransform(X.homogeneous), _drake_shape(geom.geometry),
+            f"robot-{i}", friction))
+    for geom in problem.geometry_model.geometryObjects:  # the obstacles, fixed in the world
+        if geom.name.startswith("obstacle:"):
+            plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(geom.placement.homogeneous),
+                                            _drake_shape(geom.geometry), geom.name, friction)
+    return robot_ids
+
+
 class DrakeIK(Method):
     name = "drake-ik"
     summary = ("Drake InverseKinematics per sample, one program per run updated per sample: position (or pose) "
@@ -283,27 +304,14 @@ class DrakeIK(Method):
 
     def reset(self, problem, q0: np.ndarray) -> None:
         from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
-        from pydrake.math import RigidTransform
-        from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
+        from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
         from pydrake.systems.framework import DiagramBuilder
 
         robot = problem.robot
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
         _add_kinematic_urdf(plant, robot)
-        friction = CoulombFriction(0.5, 0.5)
-        model = robot.model
-        robot_ids = []
-        for i, geom in enumerate(robot.collision_model.geometryObjects):  # the robot's own coal shapes
-            body_frame = next(f for f in model.frames if f.parentJoint == geom.parentJoint and f.type == pin.BODY)
-            X = body_frame.placement.actInv(geom.placement)
-            robot_ids.append(plant.RegisterCollisionGeometry(
-                plant.GetBodyByName(body_frame.name), RigidTransform(X.homogeneous), _drake_shape(geom.geometry),
-                f"robot-{i}", friction))
-        for geom in problem.geometry_model.geometryObjects:  # the obstacles, fixed in the world
-            if geom.name.startswith("obstacle:"):
-                plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(geom.placement.homogeneous),
-                                                _drake_shape(geom.geometry), geom.name, friction)
+        robot_ids = register_scene_geometry(plant, problem)
         plant.Finalize()
         self.diagram = builder.Build()
         self.context = self.diagram.CreateDefaultContext()

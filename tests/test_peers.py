@@ -2,6 +2,7 @@
 `redbench run`, and listed as unavailable with the install hint where pink is missing."""
 
 import importlib.util
+import math
 import subprocess
 import sys
 
@@ -190,3 +191,43 @@ def test_drake_ik_one_program_per_run_equals_a_program_per_sample():
         assert result.is_success()
         fresh = result.GetSolution(ik.q())
         np.testing.assert_allclose(ours, fresh[method.index], atol=1e-9)
+
+
+def test_drake_collision_aware_diffik_is_the_least_norm_velocity_away_from_obstacles():
+    """Drake's DifferentialInverseKinematicsSystem on the Panda's full pose (6 rows, 7 joints), no posture gain,
+    no pair within d_i: the commanded velocity meets the Cartesian velocity and then minimises the null-space
+    part, so one 10 ms sub-step from q0 is v = J⁺V with Pinocchio's Jacobian, V = [p_goal − p; log3(R_goal Rᵀ)]/Δt.
+    (Not so on a 3-row task, where Drake's centering projector leaves part of the null space free.)"""
+    pytest.importorskip("pydrake")
+    from redbench.method.toolkit import interpolate_target, task_difference
+
+    problem = redbench.load_problem("panda-pose")
+    method = make_method("drake-diffik-collision", problem, posture_gain=0.0)
+    method.reset(problem, problem.q0.copy())
+    assert problem.distances().raw_distances(problem.q0).min() > method.p["d_influence"]
+    samples = problem.samples
+    dt = float(samples.times[1] - samples.times[0])
+    n = math.ceil(dt / 0.01 - 1e-9)
+    goal = interpolate_target(problem, problem.target(problem.path.start), problem.sample_target(samples, 1), 1 / n)
+    method.sub_step(goal, dt / n, dt / n)
+    robot = problem.robot
+    J = robot.task_jacobian(problem.q0, "pose")
+    V = task_difference(problem, robot.task_value(problem.q0, "pose"), goal) / (dt / n)
+    v = J.T @ np.linalg.solve(J @ J.T, V)
+    # to 2 % of the largest joint speed: the system solves with OSQP at its default tolerances (ADMM, unpolished)
+    np.testing.assert_allclose((method.positions[method.index] - problem.q0) / (dt / n), v, atol=2e-2 * np.abs(v).max())
+
+
+@pytest.mark.parametrize("scene", ["paper-s1", "ur5-rail-window"])
+def test_drake_collision_aware_diffik_keeps_clear_by_coal(scene):
+    """Its collision constraint holds every robot-obstacle pair near d_s = 0.2 mm (coal's distances: a
+    linearised constraint may end a few µm inside), where the obstacle-free DiffIK collides; and it passes the
+    conformance kit."""
+    pytest.importorskip("pydrake")
+    problem = redbench.load_problem(scene)
+    trajectory = redbench.simulate(problem, make_method("drake-diffik-collision", problem))
+    evaluator = problem.distances()
+    assert min(evaluator.raw_distances(q).min() for q in trajectory.q) >= 2e-4 - 1e-5
+    free = redbench.simulate(problem, make_method("drake-diffik", problem))
+    assert min(evaluator.raw_distances(q).min() for q in free.q) < 0.0
+    redbench.check_method(lambda: make_method("drake-diffik-collision", problem), problem, tracking_tolerance=1e-3)
