@@ -202,7 +202,8 @@ def test_the_committed_family_results_are_reproduced(tmp_path):
     from redbench.running.runner import run_matrix
     from tests.committed import assert_same_non_timing
 
-    run_matrix(load_matrix("families", only="planar3r-near-path#?/*"), tmp_path / "out", progress=False)
+    # the built-ins only (stepwise, gpm*, qp): the peers on these instances are the peers matrix's subject
+    run_matrix(load_matrix("families", only="planar3r-near-path#?/[sgq]*"), tmp_path / "out", progress=False)
     export(tmp_path / "out", csv=tmp_path / "cells.csv")
     fresh = pd.read_csv(tmp_path / "cells.csv")
     committed = pd.read_csv("results/families/cells.csv")
