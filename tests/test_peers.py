@@ -231,3 +231,76 @@ def test_drake_collision_aware_diffik_keeps_clear_by_coal(scene):
     free = redbench.simulate(problem, make_method("drake-diffik", problem))
     assert min(evaluator.raw_distances(q).min() for q in free.q) < 0.0
     redbench.check_method(lambda: make_method("drake-diffik-collision", problem), problem, tracking_tolerance=1e-3)
+
+
+@pytest.mark.parametrize("scene", ["paper-s1", "window", "panda-spheres", "ur5-rail-window"])
+def test_the_mjcf_mink_runs_on_has_pinocchios_kinematics_and_geometry(scene):
+    """The MJCF written for mink, against Pinocchio: the task site and every robot geom placed alike (to 1e-12 m
+    and rad) at 20 random configurations, the obstacles where the scene puts them, and the same shape sizes."""
+    mujoco = pytest.importorskip("mujoco")
+    from redbench.methods.mink_peer import mjcf_of
+
+    problem = redbench.load_problem(scene)
+    text, robot_geoms, obstacles = mjcf_of(problem)
+    model = mujoco.MjModel.from_xml_string(text)
+    data = mujoco.MjData(model)
+    robot = problem.robot
+    pin_data, geometry_data = robot.model.createData(), pin.GeometryData(robot.collision_model)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = rng.uniform(robot.q_lower, robot.q_upper)
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(data.site_xpos[model.site("task").id], robot.task_point(q), atol=1e-12)
+        pin.updateGeometryPlacements(robot.model, pin_data, robot.collision_model, geometry_data, q)
+        for name, placement in zip(robot_geoms, geometry_data.oMg):
+            g = model.geom(name).id
+            np.testing.assert_allclose(data.geom_xpos[g], placement.translation, atol=1e-12)
+            np.testing.assert_allclose(data.geom_xmat[g].reshape(3, 3), placement.rotation, atol=1e-12)
+    scene_obstacles = [g for g in problem.geometry_model.geometryObjects if g.name.startswith("obstacle:")]
+    assert len(obstacles) == len(scene_obstacles)
+    for name, g in zip(obstacles, scene_obstacles):
+        np.testing.assert_allclose(data.geom_xpos[model.geom(name).id], g.placement.translation, atol=1e-12)
+        if hasattr(g.geometry, "radius"):  # MuJoCo needs a radius: a point obstacle is a 1 µm sphere
+            assert model.geom_size[model.geom(name).id][0] == pytest.approx(max(g.geometry.radius, 1e-6))
+
+
+def test_one_mink_step_equals_a_hand_built_qp_of_the_same_tasks():
+    """mink's frame task (position cost 1, orientation 0) and posture task (1e-3) at q0 on the Panda, collision
+    limit off, limits inactive: the same least squares as pink's, built with Pinocchio:
+    Δq = −H⁻¹c, H = (WJ)ᵀWJ + w_p²I + μI, c = (We)ᵀWJ, e = log6(T_b⁻¹T_t), J = −Jlog6(T_t⁻¹T_b) J_b.
+    mink's own jlog differs from Pinocchio's Jlog6 in proportion to the error (Δq 0.8 % apart at a 4 mm error), so
+    the target is 40 µm away, where Δq agree to 1e-4 and the QP's structure (costs, posture, damping) is tested."""
+    pytest.importorskip("mink")
+    from redbench.method.toolkit import interpolate_target
+
+    problem = redbench.load_problem("panda-spheres")
+    method = make_method("mink", problem, collisions=False, substep=1.0)
+    method.reset(problem, problem.q0.copy())
+    samples = problem.samples
+    dt = float(samples.times[1] - samples.times[0])
+    target = interpolate_target(problem, problem.target(problem.path.start), problem.target(samples.points[1]), 0.01)
+    q_mink = method.step(target, float(samples.times[1]), dt)
+    robot = problem.robot
+    model, data, q0 = robot.model, robot.model.createData(), problem.q0
+    pin.framesForwardKinematics(model, data, q0)
+    T_b = data.oMf[robot.task_frame_id]
+    T_t = pin.SE3(T_b.rotation, np.asarray(target))
+    e = pin.log6(T_b.actInv(T_t)).vector
+    J = -pin.Jlog6(T_t.actInv(T_b)) @ pin.computeFrameJacobian(model, data, q0, robot.task_frame_id, pin.LOCAL)
+    W = np.diag([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+    WJ = W @ J
+    dq = -np.linalg.solve(WJ.T @ WJ + (1e-3**2 + 1e-12) * np.eye(robot.nq), (W @ e) @ WJ)
+    np.testing.assert_allclose(q_mink - q0, dq, rtol=0, atol=2e-4 * np.abs(dq).max())
+
+
+def test_mink_keeps_clear_where_it_can_and_passes_the_conformance_kit():
+    """On S1 mink's collision limit keeps coal's clearance positive at every sample (mink's own distances are
+    MuJoCo's); the conformance kit's checks hold on S2."""
+    pytest.importorskip("mink")
+    problem = redbench.load_problem("paper-s1")
+    trajectory = redbench.simulate(problem, make_method("mink", problem))
+    evaluator = problem.distances()
+    assert min(evaluator.raw_distances(q).min() for q in trajectory.q) > 0.0
+    s2 = redbench.load_problem("paper-s2")
+    redbench.check_method(lambda: make_method("mink", s2), s2, tracking_tolerance=1e-3)

@@ -1,0 +1,189 @@
+"""The ``mink`` peer: mink's differential IK (MuJoCo kinematics) on the same robot and obstacles.
+
+The robot's Pinocchio model is written out as MJCF (:func:`mjcf_of`): one body per joint at the joint's
+placement, its hinge or slide axis and range, the robot's own collision shapes as geoms on their joints'
+bodies (a radius-0 planar link becomes a 1 µm capsule: MuJoCo's capsules need a radius), the task frame
+as a site, and the scene's obstacles as world geoms (spheres, boxes, capsules, cylinders; a planar scene's
+are already tall). Per 10 ms sub-step, with ``Δq = v dt``, mink solves (daqp)
+
+``min_Δq ½‖W_f (J_f Δq + α_f e_f)‖² + ½‖w_p (Δq + α_p e_p)‖² + ½ μ ‖Δq‖²``
+
+with ``e_f = log(T_b⁻¹ T_t)`` the site's body-twist error to the target (position of the target, q0's
+orientation for position tasks; orientation cost 0 there), subject to its ConfigurationLimit, its
+VelocityLimit (the URDF's velocity limits) and its CollisionAvoidanceLimit between every robot geom and
+every obstacle (minimum distance the QP IK's d_s, detection distance its d_i). The distances mink keeps are
+MuJoCo's; the harness measures with coal. What it cannot express: the paper's H_v criterion, exact tracking.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from redbench import PERIOD_PARAM, Method, MethodFailure, Param, Requirements, interpolate_target
+from redbench.methods.peers import _task_position
+
+MINK_HINT = "install the peers extra: pip install 'redbench[peers]'"
+AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+MINIMUM_RADIUS_M = 1e-6
+
+
+def _vector(values) -> str:
+    return " ".join(f"{float(v):.17g}" for v in values)
+
+
+def _placement(placement: pin.SE3) -> str:
+    """``pos`` and ``quat`` (w x y z) attributes of a placement."""
+    q = pin.Quaternion(placement.rotation)
+    return f'pos="{_vector(placement.translation)}" quat="{_vector((q.w, q.x, q.y, q.z))}"'
+
+
+def _geom(name: str, placement: pin.SE3, shape, extra: str = "") -> str:
+    """A MuJoCo geom of a coal shape (MuJoCo's capsules and cylinders lie along z, as coal's)."""
+    kind = type(shape).__name__
+    if kind == "Sphere":
+        size, mj = f"{max(shape.radius, MINIMUM_RADIUS_M):.17g}", "sphere"
+    elif kind in ("Capsule", "Cylinder"):
+        size, mj = f"{max(shape.radius, MINIMUM_RADIUS_M):.17g} {shape.halfLength:.17g}", kind.lower()
+    elif kind == "Box":
+        size, mj = _vector(np.asarray(shape.halfSide)), "box"
+    else:
+        raise MethodFailure(f"mink: no MuJoCo geom for coal {kind}")
+    return f'<geom name="{name}" type="{mj}" size="{size}" {_placement(placement)} {extra}/>'
+
+
+def _joint(model: pin.Model, j: int) -> str:
+    """The MJCF joint of Pinocchio joint j: hinge or slide, its axis and range."""
+    joint = model.joints[j]
+    kind = joint.shortname().removeprefix("JointModel")
+    if kind in ("RevoluteUnaligned", "PrismaticUnaligned"):
+        axis = joint.extract().axis
+    elif kind[-1] in AXES and kind[:-1] in ("R", "P"):
+        axis = AXES[kind[-1]]
+    else:
+        raise MethodFailure(f"mink: joint {model.names[j]!r} ({joint.shortname()}) has no MJCF counterpart here")
+    mj = "hinge" if kind.startswith("R") else "slide"
+    i = model.idx_qs[j]
+    low, high = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+    return (f'<joint name="{model.names[j]}" type="{mj}" axis="{_vector(axis)}" limited="true" '
+            f'range="{low:.17g} {high:.17g}"/>')
+
+
+def mjcf_of(problem) -> tuple[str, list[str], list[str]]:
+    """The MJCF of the problem's robot, task site and obstacles; and the names of the robot's and the
+    obstacles' geoms."""
+    robot = problem.robot
+    model = robot.model
+    children: dict[int, list[int]] = {}
+    for j in range(1, model.njoints):
+        children.setdefault(model.parents[j], []).append(j)
+    robot_geoms = [f"robot-{i}" for i in range(len(robot.collision_model.geometryObjects))]
+    frame = model.frames[robot.task_frame_id]
+
+    def body(j: int) -> str:
+        inertial = '<inertial pos="0 0 0" mass="1" diaginertia="0.001 0.001 0.001"/>'  # kinematics only
+        inner = [inertial, _joint(model, j)]
+        inner += [_geom(f"robot-{i}", g.placement, g.geometry, 'contype="1" conaffinity="1"')
+                  for i, g in enumerate(robot.collision_model.geometryObjects) if g.parentJoint == j]
+        if frame.parentJoint == j:
+            inner.append(f'<site name="task" {_placement(frame.placement)} size="0.001"/>')
+        inner += [body(c) for c in children.get(j, [])]
+        return f'<body name="{model.names[j]}" {_placement(model.jointPlacements[j])}>' + "".join(inner) + "</body>"
+
+    obstacles, world = [], []
+    for g in problem.geometry_model.geometryObjects:
+        if g.name.startswith("obstacle:"):
+            name = f"obstacle-{len(obstacles)}"
+            obstacles.append(name)
+            world.append(_geom(name, g.placement, g.geometry, 'contype="1" conaffinity="1"'))
+    fixed = [_geom(f"robot-{i}", g.placement, g.geometry, 'contype="1" conaffinity="1"')
+             for i, g in enumerate(robot.collision_model.geometryObjects) if g.parentJoint == 0]
+    tree = "".join(body(c) for c in children.get(0, []))
+    # the obstacles on a mocap body: mink leaves out every pair of a body and its weld's parent, so obstacles on
+    # the world body would never meet the robot's first moving link (the UR5's pedestal, the Panda's link 1)
+    text = (f'<mujoco model="redbench"><compiler angle="radian" autolimits="true"/>'
+            f'<worldbody>{"".join(fixed)}<body name="obstacles" mocap="true">{"".join(world)}</body>{tree}'
+            f'</worldbody></mujoco>')
+    return text, robot_geoms, obstacles
+
+
+class MinkIK(Method):
+    name = "mink"
+    summary = ("mink's QP differential IK on MuJoCo kinematics: frame task, posture task, configuration and velocity "
+               "limits, collision avoidance against the scene's obstacles (H_v not expressed)")
+    requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("mink", "mujoco"),
+                            install_hint=MINK_HINT)
+    departures = (
+        "the robot compiled from its Pinocchio model into MJCF with the robot's coal shapes as geoms (mink's users "
+        "bring an MJCF): the same kinematics, checked against Pinocchio's FK",
+        "CollisionAvoidanceLimit minimum distance 0.2 mm and detection distance 20 mm (mink's defaults 5 mm and "
+        "10 mm): the QP IK's d_s and d_i",
+        "10 ms sub-steps towards interpolated targets (mink integrates one solve_ik per call): as the QP IK and pink",
+        "posture task towards q0 at cost 1e-3 and solver daqp: pink's set-up here (mink's examples add a posture "
+        "task; its cost is the user's)",
+    )
+    params = (
+        Param("solver", str, "daqp", "", "qpsolvers solver (daqp, as the QP IK and pink)"),
+        Param("position_cost", float, 1.0, "cost/m", "weight of the frame task's position error"),
+        Param("orientation_cost", float, 1.0, "cost/rad", "weight of the orientation error (pose task only)"),
+        Param("posture_cost", float, 1e-3, "cost/rad", "weight of the posture task towards q0", low=0.0),
+        Param("damping", float, 1e-12, "", "μ, mink's Tikhonov damping (mink's default)", low=0.0),
+        Param("collisions", bool, True, "", "mink's CollisionAvoidanceLimit between the robot and the obstacles"),
+        Param("d_safety", float, 2e-4, "m", "the collision limit's minimum distance (the QP IK's d_s)", low=0.0),
+        Param("d_influence", float, 0.02, "m", "the collision limit's detection distance (the QP IK's d_i)", low=0.0),
+        Param("substep", float, 0.01, "s", "internal period, as the QP IK's: a longer sample is split", low=1e-5),
+        PERIOD_PARAM,
+    )
+
+    def reset(self, problem, q0: np.ndarray) -> None:
+        import mink
+        import mujoco
+
+        text, robot_geoms, obstacles = mjcf_of(problem)
+        self.mink, self.problem, p = mink, problem, self.p
+        self.model = mujoco.MjModel.from_xml_string(text)
+        self.configuration = mink.Configuration(self.model, np.array(q0, float))
+        position = [p["position_cost"]] * 2 + [0.0] if problem.task_space == "xy" else p["position_cost"]
+        orientation = p["orientation_cost"] if problem.task_space == "pose" else 0.0
+        self.task = mink.FrameTask("task", "site", position_cost=position, orientation_cost=orientation)
+        self.posture = mink.PostureTask(self.model, cost=p["posture_cost"])
+        self.posture.set_target(np.array(q0, float))
+        robot = problem.robot
+        self.limits = [mink.ConfigurationLimit(self.model),
+                       mink.VelocityLimit(self.model, dict(zip(robot.joint_names, robot.v_max)))]
+        if p["collisions"] and obstacles:
+            self.limits.append(mink.CollisionAvoidanceLimit(
+                self.model, [(robot_geoms, obstacles)], minimum_distance_from_collisions=p["d_safety"],
+                collision_detection_distance=p["d_influence"]))
+        start = self.configuration.get_transform_frame_to_world("task", "site")
+        self.start_rotation, self.start_translation = start.rotation().as_matrix(), start.translation()
+        self.previous = problem.target(problem.path.start)
+
+    def target_pose(self, goal):
+        """The frame task's target: the pose, or the position with q0's orientation (and, for ``xy``, height)."""
+        SE3, SO3 = self.mink.SE3, self.mink.SO3
+        if isinstance(goal, pin.SE3):
+            return SE3.from_rotation_and_translation(SO3.from_matrix(np.asarray(goal.rotation)),
+                                                     np.asarray(goal.translation))
+        return SE3.from_rotation_and_translation(SO3.from_matrix(self.start_rotation),
+                                                 _task_position(self.start_translation, goal))
+
+    def step(self, target, t: float, dt: float) -> np.ndarray:
+        n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
+        for j in range(1, n + 1):
+            goal = target if j == n else interpolate_target(self.problem, self.previous, target, j / n)
+            self.sub_step(goal, dt / n)
+        self.previous = target
+        return np.array(self.configuration.q, float)
+
+    def sub_step(self, goal, dt: float) -> None:
+        """One ``solve_ik`` towards ``goal`` over ``dt`` (s), integrated into the configuration."""
+        self.task.set_target(self.target_pose(goal))
+        try:
+            velocity = self.mink.solve_ik(self.configuration, [self.task, self.posture], dt, self.p["solver"],
+                                          damping=self.p["damping"], limits=self.limits)
+        except self.mink.MinkError as exc:
+            raise MethodFailure(f"mink: {type(exc).__name__}: {exc}") from None
+        self.configuration.integrate_inplace(velocity, dt)
