@@ -78,6 +78,14 @@ def test_without_pink_the_method_says_how_to_get_it(monkeypatch):
     assert reason == "needs the optional dependency 'pink' (install the peers extra: pip install 'redbench[peers]')"
 
 
+def test_without_mujoco_mink_says_how_to_get_it(monkeypatch):
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "mujoco" else real(name, *a))
+    problem = redbench.load_problem("paper-s2")
+    reason = make_method("mink", problem).cannot_run(problem)
+    assert reason == "needs the optional dependency 'mujoco' (install the peers extra: pip install 'redbench[peers]')"
+
+
 def test_one_drake_diffik_step_is_the_least_norm_velocity_by_pinocchio():
     """No limit active and no centering: DiffIK's v minimises ‖v‖ subject to J v = V with
     V = (p_desired − p)/dt, so v = J⁺V with Pinocchio's translational Jacobian."""
