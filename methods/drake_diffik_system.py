@@ -21,16 +21,16 @@ What it cannot express: the paper's H_v criterion, exact tracking.
 
 from __future__ import annotations
 
-import math
 import os
 from contextlib import contextmanager
 
 import numpy as np
 import pinocchio as pin
 
-from redbench import PERIOD_PARAM, Method, MethodFailure, Param, Requirements, interpolate_target
+from redbench import PERIOD_PARAM, MethodFailure, Param, Requirements
 from redbench.methods.peers import (
     PEERS_HINT,
+    SubSteppedPeer,
     _add_kinematic_urdf,
     _position_index,
     _task_position,
@@ -53,7 +53,7 @@ def _quiet_stdout():
         os.close(null)
 
 
-class DrakeDiffIKSystem(Method):
+class DrakeDiffIKSystem(SubSteppedPeer):
     name = "drake-diffik-collision"
     summary = ("Drake's DifferentialInverseKinematicsSystem: least-squares Cartesian cost, joint centering, joint "
                "velocity limits and its collision constraint against the scene's obstacles (H_v not expressed)")
@@ -142,12 +142,7 @@ class DrakeDiffIKSystem(Method):
         self.make_pose, self.make_bus, self.make_value = RigidTransform, BusValue, AbstractValue.Make
         self.previous = problem.target(problem.path.start)
 
-    def step(self, target, t: float, dt: float) -> np.ndarray:
-        n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
-        for j in range(1, n + 1):
-            goal = target if j == n else interpolate_target(self.problem, self.previous, target, j / n)
-            self.sub_step(goal, t - dt + j * dt / n, dt / n)
-        self.previous = target
+    def current(self) -> np.ndarray:
         return self.positions[self.index].copy()
 
     def sub_step(self, goal, t: float, dt: float) -> None:

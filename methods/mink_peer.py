@@ -17,13 +17,11 @@ MuJoCo's; the harness measures with coal. What it cannot express: the paper's H_
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
-from redbench import PERIOD_PARAM, Method, MethodFailure, Param, Requirements, interpolate_target
-from redbench.methods.peers import _task_position
+from redbench import PERIOD_PARAM, MethodFailure, Param, Requirements
+from redbench.methods.peers import SubSteppedPeer, _task_position
 
 MINK_HINT = "install the peers extra: pip install 'redbench[peers]'"
 AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
@@ -109,7 +107,7 @@ def mjcf_of(problem) -> tuple[str, list[str], list[str]]:
     return text, robot_geoms, obstacles
 
 
-class MinkIK(Method):
+class MinkIK(SubSteppedPeer):
     name = "mink"
     summary = ("mink's QP differential IK on MuJoCo kinematics: frame task, posture task, configuration and velocity "
                "limits, collision avoidance against the scene's obstacles (H_v not expressed)")
@@ -170,15 +168,10 @@ class MinkIK(Method):
         return SE3.from_rotation_and_translation(SO3.from_matrix(self.start_rotation),
                                                  _task_position(self.start_translation, goal))
 
-    def step(self, target, t: float, dt: float) -> np.ndarray:
-        n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
-        for j in range(1, n + 1):
-            goal = target if j == n else interpolate_target(self.problem, self.previous, target, j / n)
-            self.sub_step(goal, dt / n)
-        self.previous = target
+    def current(self) -> np.ndarray:
         return np.array(self.configuration.q, float)
 
-    def sub_step(self, goal, dt: float) -> None:
+    def sub_step(self, goal, t: float, dt: float) -> None:
         """One ``solve_ik`` towards ``goal`` over ``dt`` (s), integrated into the configuration."""
         self.task.set_target(self.target_pose(goal))
         try:

@@ -29,7 +29,28 @@ from redbench import PERIOD_PARAM, Method, MethodFailure, Param, Requirements, i
 PEERS_HINT = "install the peers extra: pip install 'redbench[peers]'"
 
 
-class PinkIK(Method):
+class SubSteppedPeer(Method):
+    """A peer driven at its own internal period ``substep`` (s), as the QP IK: a sample longer than it is split into
+    ``n = ⌈dt/substep⌉`` sub-steps towards targets interpolated from the previous sample's (``interpolate_target``).
+    A subclass sets ``self.problem`` and ``self.previous`` (the path's start target) in ``reset`` and implements
+    ``sub_step(goal, t, dt)`` and ``current()`` (its configuration, in the robot's joint order)."""
+
+    def step(self, target, t: float, dt: float) -> np.ndarray:
+        n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
+        for j in range(1, n + 1):
+            goal = target if j == n else interpolate_target(self.problem, self.previous, target, j / n)
+            self.sub_step(goal, t - dt + j * dt / n, dt / n)
+        self.previous = target
+        return self.current()
+
+    def sub_step(self, goal, t: float, dt: float) -> None:
+        raise NotImplementedError
+
+    def current(self) -> np.ndarray:
+        raise NotImplementedError
+
+
+class PinkIK(SubSteppedPeer):
     name = "pink"
     summary = ("pink's QP differential IK: frame task, posture task, limits, collision barrier over the scene's "
                "pairs (H_v not expressed)")
@@ -95,15 +116,10 @@ class PinkIK(Method):
             return target
         return pin.SE3(self.start.rotation, _task_position(self.start.translation, target))
 
-    def step(self, target, t: float, dt: float) -> np.ndarray:
-        n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
-        for j in range(1, n + 1):
-            goal = target if j == n else interpolate_target(self.problem, self.previous, target, j / n)
-            self.sub_step(goal, dt / n)
-        self.previous = target
+    def current(self) -> np.ndarray:
         return self.configuration.q.copy()
 
-    def sub_step(self, goal, dt: float) -> None:
+    def sub_step(self, goal, t: float, dt: float) -> None:
         """One ``solve_ik`` towards ``goal`` over ``dt`` (s), integrated into the configuration."""
         self.task.set_target(self.target_pose(goal))
         try:
@@ -158,7 +174,7 @@ def drake_kinematic_plant(robot):
     return plant, _position_index(plant, robot)
 
 
-class DrakeDiffIK(Method):
+class DrakeDiffIK(SubSteppedPeer):
     name = "drake-diffik"
     summary = ("Drake's DoDifferentialInverseKinematics on the same URDF: end-effector pose feedback, joint "
                "position and velocity limits (obstacles and H_v not expressed)")
@@ -215,12 +231,7 @@ class DrakeDiffIK(Method):
         """The sub-steps at which Drake reported ``kStuck`` (and the velocity it returned was integrated)."""
         return {"stuck_steps": self.stuck_steps}
 
-    def step(self, target, t: float, dt: float) -> np.ndarray:
-        n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
-        for j in range(1, n + 1):
-            goal = target if j == n else interpolate_target(self.problem, self.previous, target, j / n)
-            self.sub_step(goal, t - dt + j * dt / n, dt / n)
-        self.previous = target
+    def current(self) -> np.ndarray:
         return self.positions[self.index].copy()
 
     def sub_step(self, goal, t: float, dt: float) -> None:

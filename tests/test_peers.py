@@ -16,6 +16,22 @@ from redbench.method.registry import make_method
 pytest.importorskip("pink")  # the peers extra: installed by scripts/setup-env
 
 
+def hand_built_position_step(problem, target) -> np.ndarray:
+    """The least-squares step of a position frame task (cost 1, orientation 0, gain 1) and a posture task (cost
+    1e-3) at q0, limits inactive, by Pinocchio: Δq = −H⁻¹c, H = (WJ)ᵀWJ + w_p²I + μI, c = (We)ᵀWJ,
+    e = log6(T_b⁻¹T_t), J = −Jlog6(T_t⁻¹T_b) J_b, W = diag(1, 1, 1, 0, 0, 0), μ = 1e-12."""
+    robot = problem.robot
+    model, data, q0 = robot.model, robot.model.createData(), problem.q0
+    pin.framesForwardKinematics(model, data, q0)
+    T_b = data.oMf[robot.task_frame_id]
+    T_t = pin.SE3(T_b.rotation, np.asarray(target))
+    e = pin.log6(T_b.actInv(T_t)).vector
+    J = -pin.Jlog6(T_t.actInv(T_b)) @ pin.computeFrameJacobian(model, data, q0, robot.task_frame_id, pin.LOCAL)
+    W = np.diag([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+    WJ = W @ J
+    return -np.linalg.solve(WJ.T @ WJ + (1e-3**2 + 1e-12) * np.eye(robot.nq), (W @ e) @ WJ)
+
+
 def test_one_pink_step_equals_a_hand_built_qp_of_the_same_tasks():
     """Position frame task (cost 1, orientation 0, gain 1) and posture task (cost 1e-3) at q0 on the
     Panda, no barrier, limits inactive: Δq = −H⁻¹c with H = (WJ)ᵀWJ + w_p²I + μI, c = (We)ᵀWJ,
@@ -27,21 +43,10 @@ def test_one_pink_step_equals_a_hand_built_qp_of_the_same_tasks():
     target, dt = problem.target(samples.points[1]), float(samples.times[1] - samples.times[0])
     q_pink = method.step(target, float(samples.times[1]), dt)
 
-    robot = problem.robot
-    model, data, q0 = robot.model, robot.model.createData(), problem.q0
-    pin.framesForwardKinematics(model, data, q0)
-    T_b = data.oMf[robot.task_frame_id]
-    T_t = pin.SE3(T_b.rotation, np.asarray(target))
-    e = pin.log6(T_b.actInv(T_t)).vector
-    J_b = pin.computeFrameJacobian(model, data, q0, robot.task_frame_id, pin.LOCAL)
-    J = -pin.Jlog6(T_t.actInv(T_b)) @ J_b
-    W = np.diag([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
-    WJ = W @ J
-    H = WJ.T @ WJ + (1e-3**2 + 1e-12) * np.eye(robot.nq)
-    c = (W @ e) @ WJ
-    dq = -np.linalg.solve(H, c)
+    q0 = problem.q0
+    dq = hand_built_position_step(problem, target)
     np.testing.assert_allclose(q_pink - q0, dq, atol=1e-6)
-    assert np.linalg.norm(robot.task_point(q_pink) - target) < 1e-4  # one step reaches the sample
+    assert np.linalg.norm(problem.robot.task_point(q_pink) - target) < 1e-4  # one step reaches the sample
 
 
 @pytest.mark.parametrize("scene", ["paper-s2", "panda-spheres"])
@@ -289,16 +294,8 @@ def test_one_mink_step_equals_a_hand_built_qp_of_the_same_tasks():
     dt = float(samples.times[1] - samples.times[0])
     target = interpolate_target(problem, problem.target(problem.path.start), problem.target(samples.points[1]), 0.01)
     q_mink = method.step(target, float(samples.times[1]), dt)
-    robot = problem.robot
-    model, data, q0 = robot.model, robot.model.createData(), problem.q0
-    pin.framesForwardKinematics(model, data, q0)
-    T_b = data.oMf[robot.task_frame_id]
-    T_t = pin.SE3(T_b.rotation, np.asarray(target))
-    e = pin.log6(T_b.actInv(T_t)).vector
-    J = -pin.Jlog6(T_t.actInv(T_b)) @ pin.computeFrameJacobian(model, data, q0, robot.task_frame_id, pin.LOCAL)
-    W = np.diag([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
-    WJ = W @ J
-    dq = -np.linalg.solve(WJ.T @ WJ + (1e-3**2 + 1e-12) * np.eye(robot.nq), (W @ e) @ WJ)
+    q0 = problem.q0
+    dq = hand_built_position_step(problem, target)
     np.testing.assert_allclose(q_mink - q0, dq, rtol=0, atol=2e-4 * np.abs(dq).max())
 
 
