@@ -129,6 +129,9 @@ class QPIK(VelocityMethod):
         super().reset(problem, q0)
         n = self.robot.nq
         self.eye = np.eye(n)
+        self.damping = self.p["regularization"] * self.eye  # εI
+        self.gains = (self.p["feedback"], self.p["d_influence"], self.p["d_safety"])
+        self.xi, self.task_space = self.p["xi"], problem.task_space
         self.warm = np.zeros(n)
         self.settings = TIGHT.get(self.p["solver"], {})
         self.osqp = None
@@ -146,21 +149,22 @@ class QPIK(VelocityMethod):
 
     def sub_step(self, previous, target, t: float, dt: float) -> None:
         """One QP from ``previous`` to ``target`` over ``dt`` (s): updates ``self.q``."""
-        p, q = self.p, self.q
-        J = self.robot.task_jacobian(q, self.problem.task_space, self.data)
-        xdot = task_difference(self.problem, previous, target) / dt
-        xdot = xdot + p["feedback"] * task_error(self.problem, q, previous, self.data)
-        P = J.T @ J + p["regularization"] * self.eye
+        q, problem = self.q, self.problem
+        feedback, d_influence, d_safety = self.gains
+        J = self.robot.task_jacobian(q, self.task_space, self.data)
+        xdot = task_difference(problem, previous, target) / dt + feedback * task_error(problem, q, previous, self.data)
+        P = J.T @ J + self.damping
         c = -J.T @ xdot
         d = self.evaluator.raw_distances(q)
-        span = p["d_influence"] - p["d_safety"]
-        xi = min(p["xi"], span / dt)  # so the linearised step never crosses d_s
-        near = np.flatnonzero(d < p["d_influence"])
+        span = d_influence - d_safety
+        xi = min(self.xi, span / dt)  # so the linearised step never crosses d_s
+        near = np.flatnonzero(d < d_influence)
         lb = np.maximum(-self.v_max, (self.q_lower - q) / dt)
         ub = np.minimum(self.v_max, (self.q_upper - q) / dt)
+        p = self.p
         if self.osqp is not None:  # every pair keeps its row (the persistent solver's structure)
             h = np.full(len(d), INACTIVE)
-            h[near] = xi * (d[near] - p["d_safety"]) / span
+            h[near] = xi * (d[near] - d_safety) / span
             G = np.zeros((len(d), self.robot.nq))  # rows of pairs beyond d_i stay inactive: no gradient needed
             for k in near:
                 G[k] = -self.evaluator.pair_gradient(q, int(k))
@@ -169,7 +173,7 @@ class QPIK(VelocityMethod):
             G = h = None
             if len(near):
                 G = -np.array([self.evaluator.pair_gradient(q, int(k)) for k in near])
-                h = xi * (d[near] - p["d_safety"]) / span
+                h = xi * (d[near] - d_safety) / span
             problem = qpsolvers.Problem(P, c, G, h, lb=lb, ub=ub)
             solution = qpsolvers.solve_problem(problem, solver=p["solver"], initvals=self.warm, **self.settings)
             v = solution.x if solution.found else None

@@ -100,6 +100,7 @@ class StepwiseSelfMotion(Method):
                 raise MethodFailure(f"q0 is not on robot {self.robot.name!r}'s analytic manifold (no branch reproduces "
                                     "it); use manifold = \"numeric\"")
         self.search_interval = bool(getattr(self.analytic, "interval_by_search", False))
+        self.segment_feasible = getattr(self.analytic, "segment_feasible", None)
         self.closed_form_tangent = getattr(self.analytic, "tangent", None) if len(self.s) == 1 else None
         rule = self.p["rule"]
         self.rule = ("eq2" if len(self.s) == 1 else "eq3") if rule == "auto" else rule
@@ -113,15 +114,22 @@ class StepwiseSelfMotion(Method):
         return self.numeric.configuration(target, theta_s, self.q).q
 
     def _feasible_theta(self, target, theta_s: np.ndarray, fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """θs moved as little as needed to be feasible. Where ``G(target, θs)`` exists, θs stays and no
-        feasible interval is computed (the locked-θs IK succeeds at most samples). Otherwise: clip into
-        the analytic interval, then halve the step from ``fallback`` (the last feasible θs); for r = 1 on a
-        manifold whose feasible set has no closed form (``interval_by_search``: the Panda, the UR5 on its
-        rail; and every numeric manifold) θs goes to the end of the feasible piece found by
-        :func:`nearest_feasible` (the interval's end, to 1e-10), the same rule as clipping."""
+        """θs moved as little as needed to be feasible. The locked θs (``theta_s`` is ``fallback``) is kept
+        wherever ``G(target, θs)`` exists, and no feasible interval is computed for it. A moved θs on a manifold
+        with a closed-form interval (the 3R, the window) is clipped into the piece of the feasible set that holds
+        ``fallback`` (the last feasible θs), then its step from ``fallback`` is halved: a step must not jump a gap
+        of the feasible set into another piece, where ``G`` exists too. For r = 1 on a manifold whose feasible set
+        has no closed form (``interval_by_search``: the Panda, the UR5 on its rail; and every numeric manifold) an
+        infeasible θs goes to the end of the feasible piece found by :func:`nearest_feasible` (the interval's end,
+        to 1e-10), the same rule as clipping. Where the moved θs is feasible and no gap lies between it and
+        ``fallback`` (the manifold's ``segment_feasible``, a closed-form test), it is kept without the interval."""
+        locked = theta_s is fallback  # the step's first call: θs as it was
         theta = np.array(theta_s, dtype=float)
+        closed_interval = self.analytic is not None and len(self.s) == 1 and not self.search_interval
         q = self._on_manifold(target, theta)
-        if q is not None:
+        if q is not None and (not closed_interval or locked
+                              or (self.segment_feasible is not None
+                                  and self.segment_feasible(target, float(fallback[0]), float(theta[0])))):
             return theta, q
         if len(self.s) == 1 and (self.search_interval or self.analytic is None):
             low, high = float(self.robot.q_lower[self.s[0]]), float(self.robot.q_upper[self.s[0]])

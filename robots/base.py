@@ -77,6 +77,10 @@ class Manifold(Protocol):
     def branch_of(self, q: np.ndarray) -> int:
         """The branch (arm-configuration sign) that configuration ``q`` lies on."""
 
+    def segment_feasible(self, target: np.ndarray, a: float, b: float) -> bool:
+        """Optional, for a 1-D manifold with a closed-form interval: whether every θs between the feasible ``a`` and
+        ``b`` is feasible (no gap between them), so a step from one to the other needs no interval."""
+
     def tangent(self, q: np.ndarray) -> np.ndarray | None:
         """``dq/dθs`` along the manifold at q for a 1-D manifold, in closed form (None at a
         singular configuration); a manifold without one may omit it."""

@@ -24,6 +24,7 @@ from redbench.robots.planar_geometry import wrap_angle
 
 URDF = Path(__file__).parent / "urdf" / "planar3r.urdf"
 LINK_LENGTHS_M = (0.1, 0.1, 0.1)
+TWO_PI = 2.0 * math.pi
 TANGENT_EPS = 1e-9  # |sin θ3| below this: the elbow is stretched or folded, no tangent
 
 
@@ -46,26 +47,27 @@ class Planar3RManifold:
         xw, yw = float(target[0]), float(target[1])
         theta1 = theta_s.item(0) if isinstance(theta_s, np.ndarray) else float(np.atleast_1d(theta_s)[0])
         e = 1 if branch >= 0 else -1
-        sx, sy = self.l1 * math.sin(theta1), self.l1 * math.cos(theta1)
-        swx, swy = xw - sx, yw - sy
+        l1, l2, l3 = self.l1, self.l2, self.l3
+        swx, swy = xw - l1 * math.sin(theta1), yw - l1 * math.cos(theta1)
         a = math.hypot(swx, swy)
         tol = REACH_TOLERANCE_M
-        if a < abs(self.l2 - self.l3) - tol or a > self.l2 + self.l3 + tol or a < 1e-12:
+        if a < abs(l2 - l3) - tol or a > l2 + l3 + tol or a < 1e-12:
             return ManifoldPoint(None, False)
         # The elbow angle β = π − arccos((l2² + l3² − a²)/(2 l2 l3)) and ∠WSE, written with
         # atan2 so that they stay accurate near the stretched and folded ends:
         # cos β = (a² − l2² − l3²)/(2 l2 l3), sin β = sqrt(((l2+l3)² − a²)(a² − (l2−l3)²))/(2 l2 l3),
-        # ∠WSE = atan2(l3 sin β, l2 + l3 cos β).
-        outer = max(0.0, (self.l2 + self.l3 - a) * (self.l2 + self.l3 + a))
-        inner = max(0.0, (a - abs(self.l2 - self.l3)) * (a + abs(self.l2 - self.l3)))
+        # ∠WSE = atan2(l3 sin β, l2 + l3 cos β); angles wrapped into (−π, π] (``wrap_angle``, inlined).
+        outer = max(0.0, (l2 + l3 - a) * (l2 + l3 + a))
+        inner = max(0.0, (a - abs(l2 - l3)) * (a + abs(l2 - l3)))
         sin_beta = math.sqrt(outer * inner)
-        cos_beta = a**2 - self.l2**2 - self.l3**2
+        cos_beta = a * a - l2 * l2 - l3 * l3
         beta = math.atan2(sin_beta, cos_beta)
-        theta3 = e * beta
-        os_to_sw = wrap_angle(clockwise_angle(swx, swy) - theta1)
-        angle_wse = math.atan2(self.l3 * sin_beta, 2 * self.l2 * self.l3 * self.l2 + self.l3 * cos_beta)
-        theta2 = wrap_angle(os_to_sw - e * angle_wse)
-        return ManifoldPoint(np.array([theta1, theta2, theta3]), True)
+        os_to_sw = math.remainder(clockwise_angle(swx, swy) - theta1, TWO_PI)
+        os_to_sw = math.pi if os_to_sw == -math.pi else os_to_sw
+        angle_wse = math.atan2(l3 * sin_beta, 2 * l2 * l3 * l2 + l3 * cos_beta)
+        theta2 = math.remainder(os_to_sw - e * angle_wse, TWO_PI)
+        theta2 = math.pi if theta2 == -math.pi else theta2
+        return ManifoldPoint(np.array([theta1, theta2, e * beta]), True)
 
     def feasible_interval(self, target: np.ndarray, near: float | None = None,
                           branch: int | None = None) -> Interval | None:
@@ -105,6 +107,27 @@ class Planar3RManifold:
 
         pieces = [shifted(p) for p in pieces]
         return min(pieces, key=lambda p: 0.0 if p.contains(near) else min(abs(near - p.low), abs(near - p.high)))
+
+    def segment_feasible(self, target: np.ndarray, a: float, b: float) -> bool:
+        """Whether θ1 can move from the feasible ``a`` to the feasible ``b`` inside one piece of
+        :meth:`feasible_interval` (no gap between them), without computing it: ``|SW|² = ρ² + l1² − 2 l1 ρ
+        cos(θ1 − α)`` is largest at ``θ1 = α + π`` and smallest at ``θ1 = α`` (mod 2π), so the segment stays in
+        one piece iff it holds no ``α + π + 2πk`` (where a piece ends, at the reach limit or, if the whole circle
+        is reachable, at the interval's cut) and, if it holds an ``α + 2πk``, ``|ρ − l1| ≥ |l2 − l3|`` there
+        (within the reach tolerance)."""
+        xw, yw = float(target[0]), float(target[1])
+        rho = math.hypot(xw, yw)
+        if rho < 1e-15:  # W at the base: one piece, [−π, π]
+            return -math.pi <= min(a, b) and max(a, b) <= math.pi
+        low, high = min(a, b), max(a, b)
+        alpha = clockwise_angle(xw, yw)
+
+        def holds(angle: float) -> bool:  # some angle + 2πk in [low, high]
+            return math.ceil((low - angle) / (2 * math.pi)) <= math.floor((high - angle) / (2 * math.pi))
+
+        if holds(alpha + math.pi):
+            return False
+        return not (holds(alpha) and abs(rho - self.l1) < abs(self.l2 - self.l3) - REACH_TOLERANCE_M)
 
     def tangent(self, q: np.ndarray) -> np.ndarray | None:
         """``T = dq/dθ1`` on the manifold at q (W fixed), in closed form, or None where the elbow is

@@ -70,6 +70,11 @@ class WindowManifold:
         low, high = max(centre - half, self.d2_limits.low), min(centre + half, self.d2_limits.high)
         return Interval(low, high) if low <= high else None
 
+    def segment_feasible(self, target: np.ndarray, a: float, b: float) -> bool:
+        """Every d2 between two feasible ones is feasible: the feasible set (``|PW| ≤ 2l`` within the platform's
+        travel) is one interval."""
+        return True
+
     def tangent(self, q: np.ndarray) -> np.ndarray | None:
         """``T = dq/dd2`` on the manifold at q (W fixed), in closed form, or None where the arm is
         stretched or folded. With EW's angle ``φ = θ3 − π/4 − θ4`` and ``s = l sin(θ3 − φ)``:

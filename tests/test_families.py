@@ -207,7 +207,8 @@ def test_the_committed_family_results_are_reproduced(tmp_path):
     export(tmp_path / "out", csv=tmp_path / "cells.csv")
     fresh = pd.read_csv(tmp_path / "cells.csv")
     committed = pd.read_csv("results/families/cells.csv")
-    committed = committed[committed.scene.isin(set(fresh.scene))].reset_index(drop=True)
+    committed = committed[committed.scene.isin(set(fresh.scene))
+                          & committed.method.isin(set(fresh.method))].reset_index(drop=True)
     assert len(fresh) == len(committed) == 50
     assert_same_non_timing(fresh, committed)
     text = build_report(tmp_path / "out")[0].read_text()

@@ -212,3 +212,45 @@ def test_planar_angles_stay_in_the_paper_range():
     problem = load_problem("paper-s2")
     trajectory = simulate(problem, make_method("stepwise", problem))
     assert np.all(np.abs(trajectory.q) <= math.pi)
+
+
+def test_a_stepwise_step_never_jumps_a_gap_of_the_feasible_set():
+    """Planted defect (a θs step checked only by whether G(target, θs) exists): the 3R's end point at (0, 0.1001) m
+    has θ1 feasible on [−3.0784, 3.0784] rad (|SW| ≤ l2 + l3, by hand: cos θ1 ≥ (ρ² + l1² − 0.04)/(2 l1 ρ) =
+    −0.998) and, 2π on, again; a step from 3.0774 to 3.278 crosses the gap (3.0784, 3.2048) into the next piece,
+    where G exists too. The step must end in the piece it started from."""
+    problem = load_problem("paper-s1")
+    method = make_method("stepwise", problem)
+    method.reset(problem, problem.q0.copy())
+    target = np.array([0.0, 0.1001])
+    edge = math.acos((0.1001**2 + 0.01 - 0.04) / (2 * 0.1 * 0.1001))
+    assert edge == pytest.approx(3.0784, abs=1e-4)
+    assert method.analytic.configuration(target, np.array([3.278]), method.branch).feasible  # the other piece
+    theta, q = method._feasible_theta(target, np.array([3.278]), np.array([3.0774]))
+    assert 3.0774 <= theta[0] <= edge and np.linalg.norm(problem.robot.task_value(q, "xy") - target) < 1e-12
+
+
+def test_the_3r_segment_test_agrees_with_dense_sampling_of_the_manifold():
+    """``segment_feasible`` (closed form) against brute force: 2000 random end points near the base and segments
+    between two feasible θ1, each sampled at 2001 points through ``configuration`` (a gap narrower than the
+    sampling, 4 mrad at most, would be missed by the brute force: this seed draws none). Where the whole circle is
+    reachable, the interval's pieces end at α + π (the angle of W plus π, by hand), so a segment across it is
+    not within one piece either."""
+    problem = load_problem("paper-s1")
+    manifold = problem.robot.manifold("xy")
+    rng = np.random.default_rng(7)
+    checked = gaps = 0
+    for _ in range(2000):
+        target = rng.uniform(-0.2, 0.2, 2)
+        a, b = rng.uniform(-4.0, 4.0, 2)
+        feasible = lambda x, w=target: manifold.configuration(w, np.array([x]), 1).feasible  # noqa: E731
+        if not (feasible(a) and feasible(b)):
+            continue
+        grid = np.linspace(min(a, b), max(a, b), 2001)
+        inside = np.array([feasible(x) for x in grid])
+        cut = math.atan2(target[0], target[1]) + math.pi
+        crosses_cut = math.ceil((grid[0] - cut) / (2 * math.pi)) <= math.floor((grid[-1] - cut) / (2 * math.pi))
+        checked += 1
+        gaps += not inside.all()
+        assert manifold.segment_feasible(target, a, b) == bool(inside.all() and not crosses_cut), (target, a, b)
+    assert checked > 300 and gaps > 30

@@ -82,6 +82,19 @@ class Planar3R:
                 best, best_gap = (low, high), gap
         return best
 
+    def segment_feasible(self, target, a: float, b: float) -> bool:
+        """θ1 stays in one piece of the interval from a to b: the segment holds no ``α + π`` (mod 2π), where
+        ``|SW|²`` peaks and a piece ends, and, if it holds an ``α`` (where ``|SW|²`` dips), ``|ρ − l1| ≥ |l2 − l3|``."""
+        rho = math.hypot(float(target[0]), float(target[1]))
+        low, high = min(a, b), max(a, b)
+        if rho < 1e-15:
+            return -math.pi <= low and high <= math.pi
+        alpha = math.atan2(float(target[0]), float(target[1]))
+        if math.ceil((low - alpha - math.pi) / TWO_PI) <= math.floor((high - alpha - math.pi) / TWO_PI):
+            return False
+        hole = abs(rho - self.l1) < abs(self.l2 - self.l3) - REACH_TOL
+        return not (hole and math.ceil((low - alpha) / TWO_PI) <= math.floor((high - alpha) / TWO_PI))
+
     def tangent(self, q: np.ndarray) -> np.ndarray | None:
         p1 = float(q[0])
         p2 = p1 + float(q[1])

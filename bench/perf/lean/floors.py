@@ -106,7 +106,8 @@ class StepwiseFloor:
 
     def _feasible(self, target, theta: np.ndarray, fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = self._on(target, theta)
-        if q is not None:
+        if q is not None and (self.searched or theta is fallback
+                              or self.closed.segment_feasible(target, float(fallback[0]), float(theta[0]))):
             return theta, q
         if len(self.s) == 1 and self.searched:
             found = nearest_feasible(lambda x: self._on(target, np.array([x])) is not None, float(theta[0]),
