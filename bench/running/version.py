@@ -16,7 +16,7 @@ from pathlib import Path
 CODE_PACKAGES = ("redbench.robots", "redbench.methods", "redbench")
 CODE_SUFFIXES = (".py", ".urdf")
 LIBRARIES = ("redbench", "pin", "coal", "example-robot-data", "numpy", "scipy", "pandas", "qpsolvers", "osqp",
-             "daqp", "quadprog", "dask", "distributed", "pin-pink", "drake")
+             "daqp", "quadprog", "dask", "distributed", "statsmodels", "toppra", "pin-pink", "drake", "mink", "mujoco")
 
 
 def _package_dir(name: str) -> Path:
