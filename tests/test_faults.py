@@ -81,7 +81,7 @@ def test_stuck_and_dying_cells_under_dask(tmp_path, monkeypatch, batched):
     from redbench.running import runner
 
     if batched:
-        monkeypatch.setattr(runner, "_batches", lambda cells, workers: [tuple(cells)])
+        monkeypatch.setattr(runner, "_batches", lambda cells, workers, timeout=None: [tuple(cells)])
     matrix = load_matrix(fault_matrix(tmp_path, ["hangs", "exits", "gpm"]))
     run_matrix(matrix, tmp_path / "out", executor="dask", workers=2, timeout=1.0, progress=False)
     rows = statuses(tmp_path / "out")

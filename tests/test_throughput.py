@@ -5,7 +5,7 @@ Dask carries cells in batches; none of it may change a result."""
 from redbench.running import cell as cell_module
 from redbench.running.cell import run_cell
 from redbench.running.matrix import load_matrix
-from redbench.running.runner import DASK_BATCH, _batches
+from redbench.running.runner import DASK_BATCH, DASK_BATCH_TIMED_OUT, _batches
 
 
 def _cells(tmp_path, methods=("gpm", "stepwise")):
@@ -50,8 +50,9 @@ def test_a_cached_problem_that_changed_is_loaded_afresh(tmp_path, monkeypatch):
 
 
 def test_dask_batches_keep_the_matrix_order_and_shrink_when_cells_are_few():
-    cells = list(range(100))
+    cells = list(range(400))
     batches = _batches(cells, 2)
     assert [c for b in batches for c in b] == cells and max(map(len, batches)) == DASK_BATCH
     assert all(len(b) == 1 for b in _batches(cells[:5], 2))  # 5 cells on 2 workers: one per task
     assert {len(b) for b in _batches(cells[:24], 2)} == {3}  # 24 // (4 × 2)
+    assert max(map(len, _batches(cells, 2, timeout=5.0))) == DASK_BATCH_TIMED_OUT < DASK_BATCH

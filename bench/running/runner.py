@@ -79,13 +79,16 @@ def _inline(cells: list[Cell], timeout: float | None) -> Iterator[tuple[Cell, Ce
         yield cell, run_cell(cell, timeout)
 
 
-DASK_BATCH = 8  # cells per Dask task: a task's round trip costs about what a small cell does
+DASK_BATCH = 32  # cells per Dask task: a task's round trip costs about what a small cell does
+DASK_BATCH_TIMED_OUT = 8  # with --timeout: a hang is isolated after at most this many cells' limits
 
 
-def _batches(cells: list[Cell], workers: int) -> list[tuple[Cell, ...]]:
+def _batches(cells: list[Cell], workers: int, timeout: float | None = None) -> list[tuple[Cell, ...]]:
     """Consecutive cells (the matrix's order keeps a scene's cells together, so a worker loads its problem
-    once) in batches of up to ``DASK_BATCH``, smaller where there are few cells per worker."""
-    size = max(1, min(DASK_BATCH, len(cells) // (4 * max(1, workers))))
+    once) in batches of up to ``DASK_BATCH`` (``DASK_BATCH_TIMED_OUT`` with a time limit, whose batch deadline is
+    the limit times its cells), smaller where there are few cells per worker."""
+    largest = DASK_BATCH if not timeout else DASK_BATCH_TIMED_OUT
+    size = max(1, min(largest, len(cells) // (4 * max(1, workers))))
     return [tuple(cells[i:i + size]) for i in range(0, len(cells), size)]
 
 
@@ -117,7 +120,7 @@ def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str
         raise RedbenchError(f"cannot reach the Dask scheduler {scheduler or '(local)'}: {type(exc).__name__}: "
                             f"{str(exc)[:200]}") from None
     limit = hard_deadline(timeout)
-    pending = list(reversed(_batches(cells, len(client.scheduler_info()["workers"]) or workers)))
+    pending = list(reversed(_batches(cells, len(client.scheduler_info()["workers"]) or workers, timeout)))
     running: dict = {}  # future -> (batch, worker address, start)
     submitted = 0
     try:
