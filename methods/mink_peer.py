@@ -3,8 +3,8 @@
 The robot's Pinocchio model is written out as MJCF (:func:`mjcf_of`): one body per joint at the joint's
 placement, its hinge or slide axis and range, the robot's own collision shapes as geoms on their joints'
 bodies (a radius-0 planar link becomes a 1 µm capsule: MuJoCo's capsules need a radius), the task frame
-as a site, and the scene's obstacles as world geoms (spheres, boxes, capsules, cylinders; a planar scene's
-are already tall). Per 10 ms sub-step, with ``Δq = v dt``, mink solves (daqp)
+as a site, and the scene's obstacles as geoms of a mocap body fixed in the world (spheres, boxes, capsules,
+cylinders; a planar scene's are already tall). Per 10 ms sub-step, with ``Δq = v dt``, mink solves (daqp)
 
 ``min_Δq ½‖W_f (J_f Δq + α_f e_f)‖² + ½‖w_p (Δq + α_p e_p)‖² + ½ μ ‖Δq‖²``
 
@@ -21,9 +21,8 @@ import numpy as np
 import pinocchio as pin
 
 from redbench import PERIOD_PARAM, MethodFailure, Param, Requirements
-from redbench.methods.peers import SubSteppedPeer, _task_position
+from redbench.methods.peers import PEERS_HINT, SubSteppedPeer, _task_position
 
-MINK_HINT = "install the peers extra: pip install 'redbench[peers]'"
 AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 MINIMUM_RADIUS_M = 1e-6
 
@@ -112,7 +111,7 @@ class MinkIK(SubSteppedPeer):
     summary = ("mink's QP differential IK on MuJoCo kinematics: frame task, posture task, configuration and velocity "
                "limits, collision avoidance against the scene's obstacles (H_v not expressed)")
     requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("mink", "mujoco"),
-                            install_hint=MINK_HINT)
+                            install_hint=PEERS_HINT)
     departures = (
         "the robot compiled from its Pinocchio model into MJCF with the robot's coal shapes as geoms (mink's users "
         "bring an MJCF): the same kinematics, checked against Pinocchio's FK",

@@ -101,6 +101,7 @@ class StepwiseSelfMotion(Method):
                                     "it); use manifold = \"numeric\"")
         self.search_interval = bool(getattr(self.analytic, "interval_by_search", False))
         self.segment_feasible = getattr(self.analytic, "segment_feasible", None)
+        self.closed_interval = self.analytic is not None and len(self.s) == 1 and not self.search_interval
         self.closed_form_tangent = getattr(self.analytic, "tangent", None) if len(self.s) == 1 else None
         rule = self.p["rule"]
         self.rule = ("eq2" if len(self.s) == 1 else "eq3") if rule == "auto" else rule
@@ -125,9 +126,8 @@ class StepwiseSelfMotion(Method):
         ``fallback`` (the manifold's ``segment_feasible``, a closed-form test), it is kept without the interval."""
         locked = theta_s is fallback  # the step's first call: θs as it was
         theta = np.array(theta_s, dtype=float)
-        closed_interval = self.analytic is not None and len(self.s) == 1 and not self.search_interval
         q = self._on_manifold(target, theta)
-        if q is not None and (not closed_interval or locked
+        if q is not None and (not self.closed_interval or locked
                               or (self.segment_feasible is not None
                                   and self.segment_feasible(target, float(fallback[0]), float(theta[0])))):
             return theta, q

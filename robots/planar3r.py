@@ -24,7 +24,6 @@ from redbench.robots.planar_geometry import wrap_angle
 
 URDF = Path(__file__).parent / "urdf" / "planar3r.urdf"
 LINK_LENGTHS_M = (0.1, 0.1, 0.1)
-TWO_PI = 2.0 * math.pi
 TANGENT_EPS = 1e-9  # |sin θ3| below this: the elbow is stretched or folded, no tangent
 
 
@@ -56,17 +55,15 @@ class Planar3RManifold:
         # The elbow angle β = π − arccos((l2² + l3² − a²)/(2 l2 l3)) and ∠WSE, written with
         # atan2 so that they stay accurate near the stretched and folded ends:
         # cos β = (a² − l2² − l3²)/(2 l2 l3), sin β = sqrt(((l2+l3)² − a²)(a² − (l2−l3)²))/(2 l2 l3),
-        # ∠WSE = atan2(l3 sin β, l2 + l3 cos β); angles wrapped into (−π, π] (``wrap_angle``, inlined).
+        # ∠WSE = atan2(l3 sin β, l2 + l3 cos β).
         outer = max(0.0, (l2 + l3 - a) * (l2 + l3 + a))
         inner = max(0.0, (a - abs(l2 - l3)) * (a + abs(l2 - l3)))
         sin_beta = math.sqrt(outer * inner)
         cos_beta = a * a - l2 * l2 - l3 * l3
         beta = math.atan2(sin_beta, cos_beta)
-        os_to_sw = math.remainder(clockwise_angle(swx, swy) - theta1, TWO_PI)
-        os_to_sw = math.pi if os_to_sw == -math.pi else os_to_sw
+        os_to_sw = wrap_angle(clockwise_angle(swx, swy) - theta1)
         angle_wse = math.atan2(l3 * sin_beta, 2 * l2 * l3 * l2 + l3 * cos_beta)
-        theta2 = math.remainder(os_to_sw - e * angle_wse, TWO_PI)
-        theta2 = math.pi if theta2 == -math.pi else theta2
+        theta2 = wrap_angle(os_to_sw - e * angle_wse)
         return ManifoldPoint(np.array([theta1, theta2, e * beta]), True)
 
     def feasible_interval(self, target: np.ndarray, near: float | None = None,

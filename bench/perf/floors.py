@@ -41,7 +41,7 @@ def floor_cannot_run(floor, problem, inputs) -> str | None:
     if analytic and closed_form(inputs) is None:
         return f"no lean closed form of {inputs.robot!r}'s manifold"
     n_other = inputs.model.nq - len(inputs.self_motion)
-    if not analytic and n_other != {"xy": 2, "xyz": 3, "pose": 6}[inputs.task_space]:
+    if not analytic and n_other != problem.robot.task_dim(inputs.task_space):
         return "the numeric manifold needs a square sub-problem"
     return None
 

@@ -27,7 +27,7 @@ from redbench.perf.plain import lean_inputs
 from redbench.problem.problem import load_problem
 from redbench.running.cell import CellResult, harness_series
 from redbench.running.matrix import Cell
-from redbench.running.metrics import compute_metrics
+from redbench.running.metrics import FLOOR_MARGIN, compute_metrics
 from redbench.running.simulate import simulate
 from redbench.running.store import Store
 from redbench.running.timed_on import timed_on
@@ -36,7 +36,6 @@ from redbench.running.version import code_version
 DEFAULT_SCENES = ("paper-timing", "panda-spheres")
 BUILT_IN = ("stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp")
 SAME_WORK_TOLERANCE = 1e-9
-FLOOR_MARGIN = 1.3  # a method within this factor of its lean floor is timed as its algorithm, not its framework
 PINK_CLOSEST = 4  # pink's barrier over the 4 closest pairs: the same trajectory as every pair (tests/test_peers.py)
 PINK_SETUPS = {"pink (barriers)": {"barriers": True}, f"pink ({PINK_CLOSEST} closest pairs)":
                {"barriers": True, "closest_pairs": PINK_CLOSEST}, "pink (no barriers)": {"barriers": False}}
@@ -66,34 +65,33 @@ class SceneFigures:
     store_us_per_sample: float = 0.0
 
 
-def _step_times(problem, stepper, samples) -> tuple[list[int], list[int]]:
-    """One run of a method along ``samples``: (wall ns, thread CPU ns) inside each ``step`` (the
-    harness's loop, without its checks)."""
-    stepper.reset(problem, np.array(problem.q0, float))
+def _timed_calls(step, calls) -> tuple[list[int], list[int]]:
+    """(wall ns, thread CPU ns) inside each ``step(*args)`` for ``args`` in ``calls``: the harness's loop,
+    without its checks."""
     wall, cpu = [], []
-    targets = [problem.sample_target(samples, k) for k in range(len(samples))]
-    for k in range(1, len(samples)):
-        t, dt = float(samples.times[k]), float(samples.times[k] - samples.times[k - 1])
+    for args in calls:
         c0, w0 = time.thread_time_ns(), time.perf_counter_ns()
-        stepper.step(targets[k], t, dt)
+        step(*args)
         w1, c1 = time.perf_counter_ns(), time.thread_time_ns()
         wall.append(w1 - w0)
         cpu.append(c1 - c0)
     return wall, cpu
+
+
+def _step_times(problem, stepper, samples) -> tuple[list[int], list[int]]:
+    """One run of a method along ``samples`` (:func:`_timed_calls` of its ``step(target, t, dt)``)."""
+    stepper.reset(problem, np.array(problem.q0, float))
+    times = samples.times
+    calls = [(problem.sample_target(samples, k), float(times[k]), float(times[k] - times[k - 1]))
+             for k in range(1, len(samples))]
+    return _timed_calls(stepper.step, calls)
 
 
 def _floor_step_times(inputs, floor) -> tuple[list[int], list[int]]:
-    """:func:`_step_times` for a floor, on its plain inputs."""
+    """One run of a floor along its plain inputs (:func:`_timed_calls` of its ``step(target, dt)``)."""
     floor.reset(inputs)
-    wall, cpu = [], []
-    for k in range(1, len(inputs.times)):
-        target, dt = inputs.targets[k], float(inputs.times[k] - inputs.times[k - 1])
-        c0, w0 = time.thread_time_ns(), time.perf_counter_ns()
-        floor.step(target, dt)
-        w1, c1 = time.perf_counter_ns(), time.thread_time_ns()
-        wall.append(w1 - w0)
-        cpu.append(c1 - c0)
-    return wall, cpu
+    times = inputs.times
+    return _timed_calls(floor.step, [(inputs.targets[k], float(times[k] - times[k - 1])) for k in range(1, len(times))])
 
 
 def _summary(wall: list[int], cpu: list[int]) -> Timed:

@@ -14,7 +14,7 @@ import numpy as np
 
 from redbench.reporting.family_stats import EXACT_TRACKING_M
 from redbench.reporting.results_view import ResultsView
-from redbench.running.metrics import joint_velocities
+from redbench.running.metrics import FLOOR_MARGIN, RUNTIME_TIE, joint_velocities
 
 HOLDS, FAILS, MISSING = "holds", "does not hold", "not measured"
 STEPWISE_SCENES = ("paper-s1", "paper-s2", "paper-s2-lambda40", "window")
@@ -126,8 +126,6 @@ def _corrections(cell) -> str:
 
 
 PERF_FILE = "perf.json"  # ``redbench perf paper-timing --json DIR/perf.json``: the interleaved figures claim 6 reads
-FLOOR_MARGIN = 1.3  # a method timed within this factor of its lean floor is timed as its algorithm
-RUNTIME_TIE = 0.05  # stepwise / other within 5 % of 1 is a tie: neither is faster
 CLAIM6_METHODS = ("stepwise", "gpm-adaptive", "gpm-improved")
 
 

@@ -44,6 +44,10 @@ TIMING_COLUMNS = ("median_step_s", "p90_step_s", "total_s")
 # repeatability (±0.1 mm for the Panda and the UR5) times ten, and of the safety distances a QP IK keeps
 # (0.2 mm here); a matrix may set its own (`[margins] min_clearance_m = ...`).
 PRACTICAL_MARGINS = {"min_clearance_m": 1e-3}
+# Runtime: a method timed within FLOOR_MARGIN of its lean floor (``redbench perf``) is timed as its algorithm, not
+# its framework; a runtime ratio within RUNTIME_TIE of 1 is a tie (claim 6)
+FLOOR_MARGIN = 1.3
+RUNTIME_TIE = 0.05
 # timed_runs: how many runs the step times are the median of (0: the one untimed run's own times, a
 # cell of a matrix that did not ask for timing); set by the harness, not computed from the series
 
