@@ -85,6 +85,26 @@ class Manifold(Protocol):
         """``dq/dθs`` along the manifold at q for a 1-D manifold, in closed form (None at a
         singular configuration); a manifold without one may omit it."""
 
+    def configurations(self, target: np.ndarray, thetas: np.ndarray, branch: int,
+                       near: np.ndarray | None = None) -> np.ndarray:
+        """Optional, for a 1-D manifold: :meth:`configuration` at many values of θs at once (the best
+        achievable's grid), ``thetas`` (M,) and ``near`` (M × nq, a row per value) → an M × nq array with a
+        NaN row where the point is infeasible; :func:`configurations` falls back on a loop where omitted."""
+
+
+def configurations(manifold, target, thetas: np.ndarray, branch: int, near: np.ndarray | None = None) -> np.ndarray:
+    """``manifold.configurations`` where the manifold vectorises it, else :meth:`Manifold.configuration` at each
+    value of ``thetas`` (M,) with the row of ``near`` (M × nq) beside it: M × nq, NaN rows where infeasible."""
+    many = getattr(manifold, "configurations", None)
+    if many is not None:
+        return many(target, thetas, branch, near)
+    rows = []
+    for i, theta in enumerate(np.asarray(thetas, float)):
+        point = manifold.configuration(target, np.array([theta]), branch, near=None if near is None else near[i])
+        rows.append(point.q if point.feasible else None)
+    width = next((len(q) for q in rows if q is not None), 0 if near is None else np.shape(near)[1])
+    return np.array([np.full(width, np.nan) if q is None else q for q in rows], float).reshape(len(rows), width)
+
 
 @dataclass
 class Robot:

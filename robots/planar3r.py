@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from redbench.robots.base import REACH_TOLERANCE_M, Interval, ManifoldPoint, Robot, segment_capsule
-from redbench.robots.planar_geometry import wrap_angle
+from redbench.robots.planar_geometry import wrap_angle, wrap_angles
 
 URDF = Path(__file__).parent / "urdf" / "planar3r.urdf"
 LINK_LENGTHS_M = (0.1, 0.1, 0.1)
@@ -65,6 +65,27 @@ class Planar3RManifold:
         angle_wse = math.atan2(l3 * sin_beta, 2 * l2 * l3 * l2 + l3 * cos_beta)
         theta2 = wrap_angle(os_to_sw - e * angle_wse)
         return ManifoldPoint(np.array([theta1, theta2, e * beta]), True)
+
+    def configurations(self, target: np.ndarray, thetas: np.ndarray, branch: int,
+                       near: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`configuration` at every θ1 of ``thetas`` (M,) at once, the same formulas on arrays: M × 3,
+        NaN rows where ``|SW|`` is out of reach."""
+        theta1 = np.asarray(thetas, float)
+        e = 1 if branch >= 0 else -1
+        l1, l2, l3 = self.l1, self.l2, self.l3
+        swx, swy = float(target[0]) - l1 * np.sin(theta1), float(target[1]) - l1 * np.cos(theta1)
+        a = np.hypot(swx, swy)
+        tol = REACH_TOLERANCE_M
+        feasible = (a >= abs(l2 - l3) - tol) & (a <= l2 + l3 + tol) & (a >= 1e-12)
+        outer = np.maximum(0.0, (l2 + l3 - a) * (l2 + l3 + a))
+        inner = np.maximum(0.0, (a - abs(l2 - l3)) * (a + abs(l2 - l3)))
+        sin_beta = np.sqrt(outer * inner)
+        beta = np.arctan2(sin_beta, a * a - l2 * l2 - l3 * l3)
+        os_to_sw = wrap_angles(np.arctan2(swx, swy) - theta1)
+        angle_wse = np.arctan2(l3 * sin_beta, 2 * l2 * l3 * l2 + l3 * (a * a - l2 * l2 - l3 * l3))
+        q = np.column_stack([theta1, wrap_angles(os_to_sw - e * angle_wse), e * beta])
+        q[~feasible] = np.nan
+        return q
 
     def feasible_interval(self, target: np.ndarray, near: float | None = None,
                           branch: int | None = None) -> Interval | None:

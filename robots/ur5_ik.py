@@ -81,3 +81,46 @@ def ur5_ik(R: np.ndarray, p: np.ndarray, solution: int) -> tuple[float, ...] | N
     theta234 = math.atan2(x4z, x4x * c1 + x4y * s1)
     theta4 = theta234 - theta2 - theta3
     return tuple(math.remainder(t, 2 * math.pi) for t in (theta1, theta2, theta3, theta4, theta5, theta6))
+
+
+def ur5_ik_many(R: np.ndarray, positions: np.ndarray, solution: int) -> np.ndarray:
+    """:func:`ur5_ik` for one rotation ``R`` and many flange positions ``positions`` (M × 3, DH base frame) at
+    once, the same steps on arrays: M × 6 joint angles in [−π, π], NaN rows where the solution does not exist."""
+    s_bit, rest = divmod(int(solution), 4)
+    w_bit, e_bit = divmod(rest, 2)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    px, py, pz = np.asarray(positions, float).T
+    d1, d4, d5, d6 = D[0], D[3], D[4], D[5]
+    p5x, p5y, p5z = px - d6 * r02, py - d6 * r12, pz - d6 * r22
+    rho = np.hypot(p5x, p5y)
+    feasible = rho >= d4
+    psi = np.arctan2(p5y, p5x)
+    alpha = np.arcsin(np.minimum(1.0, d4 / np.where(feasible, rho, 1.0)))
+    theta1 = psi + alpha if s_bit == 0 else psi + math.pi - alpha
+    c1, s1 = np.cos(theta1), np.sin(theta1)
+    ux, uy, uz = r00 * s1 - r10 * c1, r01 * s1 - r11 * c1, r02 * s1 - r12 * c1
+    theta5 = np.arccos(np.clip(uz, -1.0, 1.0))
+    if w_bit == 1:
+        theta5 = -theta5
+    s5, c5 = np.sin(theta5), np.cos(theta5)
+    feasible &= np.abs(s5) >= WRIST_EPS
+    s5_safe = np.where(feasible, s5, 1.0)
+    theta6 = np.arctan2(-uy / s5_safe, ux / s5_safe)
+    s6, c6 = np.sin(theta6), np.cos(theta6)
+    z4x, z4y, z4z = -(r00 * s6 + r01 * c6), -(r10 * s6 + r11 * c6), -(r20 * s6 + r21 * c6)
+    a, b, c = c5 * c6, -c5 * s6, -s5
+    x4x, x4y, x4z = r00 * a + r01 * b + r02 * c, r10 * a + r11 * b + r12 * c, r20 * a + r21 * b + r22 * c
+    p3x, p3y, p3z = p5x - d5 * z4x - d4 * s1, p5y - d5 * z4y + d4 * c1, p5z - d5 * z4z
+    x, y = p3x * c1 + p3y * s1, p3z - d1
+    c3 = (x * x + y * y - A[1] ** 2 - A[2] ** 2) / (2 * A[1] * A[2])
+    feasible &= np.abs(c3) <= 1.0
+    theta3 = np.arccos(np.clip(c3, -1.0, 1.0))
+    if e_bit == 1:
+        theta3 = -theta3
+    theta2 = np.arctan2(y, x) - np.arctan2(A[2] * np.sin(theta3), A[1] + A[2] * np.cos(theta3))
+    theta234 = np.arctan2(x4z, x4x * c1 + x4y * s1)
+    theta4 = theta234 - theta2 - theta3
+    q = np.column_stack([theta1, theta2, theta3, theta4, theta5, theta6])
+    q = q - 2 * math.pi * np.round(q / (2 * math.pi))
+    q[~feasible] = np.nan
+    return q

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from redbench.robots.base import ManifoldPoint, Robot, SearchedPoseManifold, segment_capsule
-from redbench.robots.ur5_ik import SOLUTIONS, ur5_ik
+from redbench.robots.ur5_ik import SOLUTIONS, ur5_ik, ur5_ik_many
 
 URDF = Path(__file__).parent / "urdf" / "ur5_rail.urdf"
 ARM_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
@@ -86,6 +86,24 @@ class RailPoseManifold(SearchedPoseManifold):
                 return ManifoldPoint(None, False)
             q.append(angle)
         return ManifoldPoint(np.array(q), True)
+
+    def configurations(self, target: pin.SE3, thetas: np.ndarray, branch: int,
+                       near: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`configuration` at every rail position of ``thetas`` (M,) at once, with the row of ``near``
+        (M × 7) beside each: the flange ``p_DH(x) = p_DH(0) − x · to_dh[:, 0]`` moves linearly with the rail, the
+        arm by :func:`ur5_ik_many`, each angle taken as in :meth:`configuration`. M × 7, NaN rows where
+        infeasible."""
+        rail = np.asarray(thetas, float)
+        rotation, origin = self._flange_in_dh(target, 0.0)
+        arm = ur5_ik_many(rotation, origin[None, :] - rail[:, None] * self.to_dh[:, 0][None, :], branch)
+        if near is not None:
+            arm = arm + 2 * math.pi * np.round((np.asarray(near, float)[:, 1:] - arm) / (2 * math.pi))
+        low, high = self.lower[1:], self.upper[1:]
+        arm = np.where(arm < low, arm + 2 * math.pi, np.where(arm > high, arm - 2 * math.pi, arm))
+        q = np.column_stack([rail, arm])
+        outside = ~np.all((q >= self.lower) & (q <= self.upper), axis=1)  # NaN rows compare False: outside
+        q[outside] = np.nan
+        return q
 
 
 def build() -> Robot:

@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from redbench.robots.base import REACH_TOLERANCE_M, Interval, ManifoldPoint, Robot, segment_capsule
-from redbench.robots.planar_geometry import clipped_acos, wrap_angle
+from redbench.robots.planar_geometry import clipped_acos, wrap_angle, wrap_angles
 
 URDF = Path(__file__).parent / "urdf" / "window_manipulator.urdf"
 ARM_LENGTH_M = 0.6
@@ -56,6 +56,21 @@ class WindowManifold:
         theta3 = wrap_angle(gamma + e * beta)
         theta4 = wrap_angle(2 * e * beta - ELBOW_OFFSET)
         return ManifoldPoint(np.array([d2, theta3, theta4]), True)
+
+    def configurations(self, target: np.ndarray, thetas: np.ndarray, branch: int,
+                       near: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`configuration` at every d2 of ``thetas`` (M,) at once: M × 3, NaN rows where infeasible."""
+        d2 = np.asarray(thetas, float)
+        e = 1 if branch >= 0 else -1
+        dx = float(target[0]) - (SHOULDER_AT_D2_0[0] + d2)
+        dy = float(target[1]) - SHOULDER_AT_D2_0[1]
+        a = np.hypot(dx, dy)
+        feasible = (d2 >= self.d2_limits.low) & (d2 <= self.d2_limits.high)
+        feasible &= (a >= 1e-12) & (a <= 2 * self.length + REACH_TOLERANCE_M)
+        beta = np.arccos(np.clip(a / (2 * self.length), -1.0, 1.0))
+        q = np.column_stack([d2, wrap_angles(np.arctan2(dy, dx) + e * beta), wrap_angles(2 * e * beta - ELBOW_OFFSET)])
+        q[~feasible] = np.nan
+        return q
 
     def feasible_interval(self, target: np.ndarray, near: float | None = None,
                           branch: int | None = None) -> Interval | None:

@@ -212,3 +212,35 @@ def test_a_scene_with_no_trajectory_within_the_limits_stores_no_number(tmp_path)
     assert store.optima() == []
     store.close()
     assert "## Best achievable" not in build_report(tmp_path / "out")[0].read_text()
+
+
+@pytest.mark.parametrize("scene", ["paper-s1", "window", "ur5-rail-window", "ur5-rail-clutter#7"])
+def test_the_vectorised_manifolds_reach_the_target_by_pinocchio_fk_and_agree_with_the_scalar_form(scene):
+    """``configurations`` (one call over many θs) against Pinocchio FK at every feasible row (the task point or
+    pose reached to 1e-9), and feasible exactly where :meth:`configuration` is, with the same angles."""
+    import pinocchio as pin
+
+    problem = load_problem(scene)
+    robot, manifold = problem.robot, problem.robot.manifold(problem.task_space)
+    s = manifold.self_motion[0]
+    rng = np.random.default_rng(3)
+    thetas = rng.uniform(robot.q_lower[s] - 0.1, robot.q_upper[s] + 0.1, 120)
+    near = problem.q0 + rng.normal(0.0, 2.0, (120, robot.nq))
+    feasible_rows = 0
+    for k in (1, len(problem.samples.times) // 2, len(problem.samples.times) - 1):
+        target = problem.sample_target(problem.samples, k)
+        for branch in manifold.branches:
+            many = manifold.configurations(target, thetas, branch, near)
+            for i, theta in enumerate(thetas):
+                point = manifold.configuration(target, np.array([theta]), branch, near=near[i])
+                assert point.feasible == bool(np.isfinite(many[i, 0]))
+                if not point.feasible:
+                    continue
+                feasible_rows += 1
+                np.testing.assert_allclose(many[i], point.q, atol=1e-12)
+                placement = robot.frame_placement(many[i])
+                if isinstance(target, pin.SE3):
+                    assert np.max(np.abs(pin.log6(target.actInv(placement)).vector)) < 1e-9
+                else:
+                    assert np.max(np.abs(placement.translation[:len(target)] - target)) < 1e-9
+    assert feasible_rows > 100

@@ -17,9 +17,13 @@ q0's branch b, from q0 (k = 0), over a grid θ_1 … θ_M spanning the self-moti
 * **least criterion**: ``W_k(i) = H_k,i + min_{i'} W_k−1(i')``, H_v of Eq. 5 at the harness's d_min,
   summed over the samples k = 0 … N, the best value ``min_i W_N(i)``.
 
-The grid is refined by doubling M (from ``START_GRID``) until two levels agree within the tolerance (1 % of
-the value, or 0.1 mm of clearance); ``bound`` is the last change, printed beside the optimum. It knows the
-whole path in advance: it is a yardstick, not a method.
+The first grid resolves the self-motion joint's largest step: its spacing is at most half of
+``min_k v_s (t_k − t_k−1)`` (at least ``START_GRID`` values); a coarser grid cannot move θs by less than a whole
+spacing and misses narrow corridors. It is refined by inserting the midpoints (M → 2M − 1 values, each level
+holding the last, whose states it reuses, up to ``MAX_GRID``) until each of the last two refinements changed
+the optimum by less than the tolerance (1 % of the value, or 0.1 mm of clearance: one agreement is not enough,
+two coarse grids can miss the same narrow corridor); ``bound`` is the last change, printed beside the optimum.
+It is a convergence estimate, not a proof. It knows the whole path in advance: it is a yardstick, not a method.
 """
 
 from __future__ import annotations
@@ -31,8 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
+from redbench.robots.base import configurations
+
 START_GRID = 100
 MAX_GRID = 3200
+AGREEMENTS = 2  # converged when each of the last two refinements changed the optimum by less than the tolerance
 CLEARANCE_TOLERANCE_M = 1e-4
 RELATIVE_TOLERANCE = 0.01
 OBJECTIVES = ("max_min_clearance", "least_criterion")
@@ -67,82 +74,149 @@ def velocity_limits(problem) -> tuple[np.ndarray, str]:
     return np.asarray(problem.robot.v_max, float), "the URDF's velocity limits"
 
 
-BOUNDARY_BISECTIONS = 50  # a feasibility boundary between two grid points, found to (spacing / 2^50)
+SECTIONS, SECTION_ROUNDS = 16, 13  # a feasibility boundary between two grid points, found to spacing / 16^13 (2^-52)
 
 
-def _configuration(problem, manifold, branch, target, theta, near):
-    pt = manifold.configuration(target, np.array([theta]), branch, near=near)
-    return pt.q if pt.feasible and problem.robot.within_limits(pt.q) else None
+class Landscape:
+    """The DP's states on one grid of θs: per sample k ≥ 1, the configuration ``G(x_k, θ_i, b)`` of every grid
+    value (NaN where infeasible or outside the joint limits), its clearance and H_v, computed for all values at
+    once by the manifold's vectorised ``configurations`` where it has one; and the feasibility boundaries between
+    neighbouring values. :meth:`refined` inserts the midpoints and reuses every state already computed, so the
+    grid levels of :func:`converged` (M, 2M − 1, 4M − 3, …: each holds the last) and both objectives share one
+    evaluation of each configuration."""
 
+    def __init__(self, problem, manifold, branch: int, grid: np.ndarray, parent: Landscape | None = None):
+        self.problem, self.manifold, self.branch = problem, manifold, branch
+        self.grid = np.asarray(grid, float)
+        robot = problem.robot
+        self.targets = parent.targets if parent else [problem.sample_target(problem.samples, k)
+                                                      for k in range(1, len(problem.samples.times))]
+        self.evaluator = parent.evaluator if parent else problem.distances()
+        self.lower, self.upper = robot.q_lower - 1e-12, robot.q_upper + 1e-12  # Robot.within_limits' tolerance
+        if parent is None:
+            self.q, self.clearance, self.h = self._chains(self.grid)
+        else:  # the parent's values sit at the even indices; only the midpoints are new
+            fresh = self._chains(self.grid[1::2])
+            self.q, self.clearance, self.h = [], [], []
+            for old, new, out in zip((parent.q, parent.clearance, parent.h), fresh, (self.q, self.clearance, self.h)):
+                for a, b in zip(old, new):
+                    merged = np.empty((len(self.grid), *a.shape[1:]))
+                    merged[0::2], merged[1::2] = a, b
+                    out.append(merged)
+        self._states = None
 
-def _sample_grid(problem, manifold, branch, target, grid: np.ndarray, near: list) -> tuple[np.ndarray, list]:
-    """The grid values of θs at one sample with the feasibility boundaries between them added (the optimum often
-    lies on one: a stretched arm, a joint at its limit), each found by bisection; their configurations (None
-    where infeasible)."""
-    qs = [_configuration(problem, manifold, branch, target, theta, near[i]) for i, theta in enumerate(grid)]
-    thetas, configs = list(grid), list(qs)
-    for i in range(len(grid) - 1):
-        if (qs[i] is None) == (qs[i + 1] is None):
-            continue
-        inside, outside = (grid[i], grid[i + 1]) if qs[i] is not None else (grid[i + 1], grid[i])
-        base = qs[i] if qs[i] is not None else qs[i + 1]
-        for _ in range(BOUNDARY_BISECTIONS):
-            middle = 0.5 * (inside + outside)
-            if _configuration(problem, manifold, branch, target, middle, base) is not None:
-                inside = middle
-            else:
-                outside = middle
-        q = _configuration(problem, manifold, branch, target, inside, base)
-        if q is not None:
-            thetas.append(inside)
-            configs.append(q)
-    order = np.argsort(thetas, kind="stable")
-    return np.asarray(thetas)[order], [configs[i] for i in order]
+    def refined(self) -> Landscape:
+        """This grid with the midpoint of every two neighbours added (2M − 1 values)."""
+        grid = np.empty(2 * len(self.grid) - 1)
+        grid[0::2], grid[1::2] = self.grid, 0.5 * (self.grid[:-1] + self.grid[1:])
+        return Landscape(self.problem, self.manifold, self.branch, grid, parent=self)
+
+    def _solve(self, target, thetas: np.ndarray, near: np.ndarray) -> np.ndarray:
+        """Configurations at ``thetas`` (rows of NaN where infeasible or outside the joint limits)."""
+        q = configurations(self.manifold, target, thetas, self.branch, near)
+        q[~np.all((q >= self.lower) & (q <= self.upper), axis=1)] = np.nan
+        return q
+
+    def _measure(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Clearance (m, −∞ where infeasible) and H_v (Eq. 5 at the harness's d_min, +∞ where infeasible) per row."""
+        robot, criterion = self.problem.robot, self.problem.criterion.value
+        clearance, h = np.full(len(q), -np.inf), np.full(len(q), np.inf)
+        point = np.zeros(3)
+        for i in np.flatnonzero(np.isfinite(q[:, 0])):
+            d_min, clearance[i], _ = self.evaluator.measure(q[i], robot.task_frame_id, point)
+            h[i] = criterion(d_min)
+        return clearance, h
+
+    def _chains(self, thetas: np.ndarray) -> tuple[list, list, list]:
+        """Each value's configuration sample by sample, ``near`` its own configuration at the last sample where
+        it was feasible (q0 before the first), so equivalent angles follow one another."""
+        near = np.tile(self.problem.q0, (len(thetas), 1))
+        qs, clearances, hs = [], [], []
+        for target in self.targets:
+            q = self._solve(target, thetas, near)
+            clearance, h = self._measure(q)
+            feasible = np.isfinite(q[:, 0])
+            near = np.where(feasible[:, None], q, near)
+            qs.append(q)
+            clearances.append(clearance)
+            hs.append(h)
+        return qs, clearances, hs
+
+    def states(self):
+        """Per sample k ≥ 1: θs values (the grid and the feasibility boundaries between its values, each found
+        by bisection from its feasible side), their configurations (NaN rows where infeasible), clearance and
+        H_v; and q0's clearance and H_v."""
+        if self._states is not None:
+            return self._states
+        thetas, qs, clearances, hs = [], [], [], []
+        for k in range(len(self.targets)):
+            theta_b, q_b, c_b, h_b = self._boundaries_at(k)
+            theta = np.concatenate([self.grid, theta_b])
+            order = np.argsort(theta, kind="stable")
+            thetas.append(theta[order])
+            qs.append(np.concatenate([self.q[k], q_b])[order])
+            clearances.append(np.concatenate([self.clearance[k], c_b])[order])
+            hs.append(np.concatenate([self.h[k], h_b])[order])
+        d0, c0, _ = self.evaluator.measure(self.problem.q0, self.problem.robot.task_frame_id, np.zeros(3))
+        self._states = thetas, qs, clearances, hs, (c0, self.problem.criterion.value(d0))
+        return self._states
+
+    def _boundaries_at(self, k: int):
+        """The feasibility boundaries at sample k between neighbouring grid values, all at once: each bracket
+        [inside, outside] is cut into ``SECTIONS`` parts per round (``SECTION_ROUNDS`` rounds, as fine as 50
+        halvings) and narrowed to the part where feasibility first fails, seen from its feasible side."""
+        feasible = np.isfinite(self.q[k][:, 0])
+        change = np.flatnonzero(feasible[:-1] != feasible[1:])
+        inside_first = feasible[change]
+        inside = np.where(inside_first, self.grid[change], self.grid[change + 1])
+        outside = np.where(inside_first, self.grid[change + 1], self.grid[change])
+        base = np.where(inside_first[:, None], self.q[k][change], self.q[k][change + 1])
+        target, fractions = self.targets[k], np.arange(1, SECTIONS) / SECTIONS
+        for _ in range(SECTION_ROUNDS if len(change) else 0):
+            points = inside[:, None] + (outside - inside)[:, None] * fractions[None, :]  # bracket × (SECTIONS − 1)
+            ok = np.isfinite(self._solve(target, points.ravel(), np.repeat(base, SECTIONS - 1, axis=0))[:, 0])
+            ok = ok.reshape(points.shape)
+            first_bad = np.where(ok.all(axis=1), SECTIONS - 1, np.argmin(ok, axis=1))  # index of the first failure
+            rows = np.arange(len(inside))
+            new_outside = np.where(first_bad < SECTIONS - 1, points[rows, np.minimum(first_bad, SECTIONS - 2)], outside)
+            inside = np.where(first_bad > 0, points[rows, np.maximum(first_bad - 1, 0)], inside)
+            outside = new_outside
+        q = self._solve(target, inside, base)
+        keep = np.isfinite(q[:, 0])
+        clearance, h = self._measure(q[keep])
+        return inside[keep], q[keep], clearance, h
 
 
 def _states(problem, manifold, branch: int, grid: np.ndarray):
-    """Per sample k ≥ 1: θs values (the grid and the feasibility boundaries), their configurations (NaN rows
-    where infeasible), clearance and H_v; and q0's clearance and H_v."""
-    robot, samples = problem.robot, problem.samples
-    ev = problem.distances()
-    frame, point = robot.task_frame_id, np.zeros(3)
-    criterion = problem.criterion.value  # Eq. 5, as the harness computes H_v
-    near = [problem.q0] * len(grid)
-    thetas, qs, clearances, hs = [], [], [], []
-    for k in range(1, len(samples.times)):
-        target = problem.sample_target(samples, k)
-        theta, configs = _sample_grid(problem, manifold, branch, target, grid, near)
-        q = np.full((len(theta), robot.nq), np.nan)
-        clearance, h = np.full(len(theta), -np.inf), np.full(len(theta), np.inf)
-        for i, config in enumerate(configs):
-            if config is not None:
-                d_min, clear, _ = ev.measure(config, frame, point)
-                q[i], clearance[i], h[i] = config, clear, criterion(d_min)
-        on_grid = np.searchsorted(theta, grid)  # the configurations of the plain grid carry on as `near`
-        near = [configs[j] if configs[j] is not None else near[i] for i, j in enumerate(on_grid)]
-        thetas.append(theta)
-        qs.append(q)
-        clearances.append(clearance)
-        hs.append(h)
-    d0, c0, _ = ev.measure(problem.q0, frame, point)
-    return thetas, qs, clearances, hs, (c0, criterion(d0))
+    """:meth:`Landscape.states` on ``grid``."""
+    return Landscape(problem, manifold, branch, grid).states()
 
 
-def solve(problem, objective: str, grid_points: int) -> Optimum:
-    """The dynamic programme of the module docstring on ``grid_points`` values of θs (and the feasibility
-    boundaries between them)."""
-    if objective not in OBJECTIVES:
-        raise ValueError(f"objective {objective!r}; valid: {', '.join(OBJECTIVES)}")
+def _landscape(problem, grid_points: int) -> tuple[Landscape, int]:
+    """A landscape of ``grid_points`` values spanning the self-motion joint's limits, and that joint's index."""
     robot = problem.robot
     manifold = robot.manifold(problem.task_space)
     if manifold is None or len(manifold.self_motion) != 1:
         raise NotAvailable(f"{problem.name}: no 1-D analytic self-motion manifold for the {problem.task_space} task")
     s = manifold.self_motion[0]
-    branch = manifold.branch_of(problem.q0)
     grid = np.linspace(robot.q_lower[s], robot.q_upper[s], grid_points)
+    return Landscape(problem, manifold, manifold.branch_of(problem.q0), grid), s
+
+
+def solve(problem, objective: str, grid_points: int, landscape: Landscape | None = None) -> Optimum:
+    """The dynamic programme of the module docstring on ``grid_points`` values of θs (and the feasibility
+    boundaries between them), or on ``landscape``'s grid where given."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective {objective!r}; valid: {', '.join(OBJECTIVES)}")
+    robot = problem.robot
+    if landscape is None:
+        landscape, s = _landscape(problem, grid_points)
+    else:
+        s = landscape.manifold.self_motion[0]
+    grid_points = len(landscape.grid)
     v_max, source = velocity_limits(problem)
     times = problem.samples.times
-    thetas, q, clearance, h, (c0, h0) = _states(problem, manifold, branch, grid)
+    thetas, q, clearance, h, (c0, h0) = landscape.states()
     n = len(times)
     maximise = objective == "max_min_clearance"
     worst = -np.inf if maximise else np.inf
@@ -182,22 +256,58 @@ def solve(problem, objective: str, grid_points: int) -> Optimum:
     return Optimum(objective, float(value[end]), grid_points, float("nan"), qs, cs, hs, v_max, source)
 
 
-def converged(problem, objective: str, start: int = START_GRID, largest: int = MAX_GRID) -> Optimum:
-    """:func:`solve` on grids of ``start``, 2 ``start``, … points until two levels agree within the tolerance
-    (or ``largest`` is reached); the result carries the last change as its ``bound``."""
-    previous = solve(problem, objective, start)
-    grid = start
-    while grid < largest:
-        grid *= 2
-        current = solve(problem, objective, grid)
-        change = abs(current.value - previous.value)
-        tolerance = max(RELATIVE_TOLERANCE * abs(current.value),
+def grid_levels(start: int = START_GRID, largest: int = MAX_GRID) -> list[int]:
+    """The grid sizes :func:`converged` tries: ``start`` and each level with the midpoints added (2M − 1),
+    up to ``largest``."""
+    levels = [min(start, largest)]
+    while 2 * levels[-1] - 1 <= largest:
+        levels.append(2 * levels[-1] - 1)
+    return levels
+
+
+def first_grid(problem, start: int = START_GRID, largest: int = MAX_GRID) -> int:
+    """The first grid's size: ``start``, or more where its spacing would exceed half the self-motion joint's
+    smallest per-sample step ``v_s Δt`` (at most ``largest``)."""
+    manifold = problem.robot.manifold(problem.task_space)
+    if manifold is None or len(manifold.self_motion) != 1:
+        return start
+    s = manifold.self_motion[0]
+    v_max, _ = velocity_limits(problem)
+    step = float(v_max[s] * np.min(np.diff(problem.samples.times)))
+    span = float(problem.robot.q_upper[s] - problem.robot.q_lower[s])
+    needed = int(np.ceil(2 * span / step)) + 1 if step > 0 else largest
+    return int(min(max(start, needed), largest))
+
+
+def converged(problem, objective: str, start: int | None = None, largest: int = MAX_GRID,
+              landscapes: list | None = None) -> Optimum:
+    """:func:`solve` on the grids of :func:`grid_levels` until two levels agree within the tolerance (or
+    ``largest`` is reached), from :func:`first_grid` points unless ``start`` is given; the result carries the
+    last change as its ``bound``. ``landscapes`` (a list, filled level by level) lets a second objective reuse
+    the first one's states."""
+    landscapes = [] if landscapes is None else landscapes
+    start = first_grid(problem, largest=largest) if start is None else start
+
+    def level(i: int) -> Landscape:
+        while len(landscapes) <= i:
+            landscapes.append(_landscape(problem, start)[0] if not landscapes else landscapes[-1].refined())
+        return landscapes[i]
+
+    levels = grid_levels(start, largest)
+    values = [solve(problem, objective, levels[0], level(0))]
+    for i in range(1, len(levels)):
+        values.append(solve(problem, objective, levels[i], level(i)))
+        changes = [abs(a.value - b.value) for a, b in zip(values[-1 - AGREEMENTS:-1], values[-AGREEMENTS:])]
+        if len(changes) < AGREEMENTS:
+            continue
+        tolerance = max(RELATIVE_TOLERANCE * abs(values[-1].value),
                         CLEARANCE_TOLERANCE_M if objective == "max_min_clearance" else 0.0)
-        current = Optimum(**{**current.__dict__, "bound": change})
-        if change <= tolerance:
-            return current
-        previous = current
-    return previous
+        if max(changes) <= tolerance:
+            break
+    if len(values) == 1:
+        return values[0]
+    bound = abs(values[-1].value - values[-2].value)
+    return Optimum(**{**values[-1].__dict__, "bound": bound})
 
 
 def _cache_path(problem, objective: str) -> Path | None:
@@ -217,8 +327,9 @@ def _cache_path(problem, objective: str) -> Path | None:
     return folder.parent / "optimum" / f"{digest.hexdigest()[:24]}.json"
 
 
-def best_achievable(problem, objective: str) -> Optimum:
-    """:func:`converged`, kept on disk per scene content (a second report reads it back in milliseconds)."""
+def best_achievable(problem, objective: str, landscapes: list | None = None) -> Optimum:
+    """:func:`converged`, kept on disk per scene content (a second report reads it back in milliseconds);
+    ``landscapes`` as there, shared by the objectives of one scene."""
     path = _cache_path(problem, objective)
     if path is not None and path.is_file():
         try:
@@ -228,7 +339,7 @@ def best_achievable(problem, objective: str) -> Optimum:
                            np.array(data["velocity_limits"], float), data["limits_source"])
         except (OSError, ValueError, KeyError):
             pass  # a damaged file: computed again
-    optimum = converged(problem, objective)
+    optimum = converged(problem, objective, landscapes=landscapes)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = path.with_suffix(".partial")
