@@ -189,6 +189,11 @@ def test_a_familys_gap_to_the_best_achievable_is_reported(tmp_path):
     assert f"| {np.median(gaps) * 1e3:.3g} [" in row
     assert "| gpm | 6 | 0 |" in section  # not one gpm cell tracks exactly: none comparable
     assert (tmp_path / "out" / "figures" / "family_planar3r-near-path_best_gap.png").is_file()
+    # the paired view: gpm is never comparable, so never at the best; stepwise is where its gap ≤ 0.1 mm
+    at_best = sum(g <= 1e-4 for g in gaps)
+    paired = section[section.index("paired by instance"):]
+    assert f"| gpm | 6 | 0 | {at_best} | 0 | {6 - at_best} |" in paired
+    assert (tmp_path / "out" / "figures" / "family_planar3r-near-path_best_gap_paired.png").is_file()
 
 
 def test_a_scene_with_no_trajectory_within_the_limits_stores_no_number(tmp_path):

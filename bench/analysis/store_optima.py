@@ -56,10 +56,11 @@ def store_optima(directory, instances: int = 0, progress=None, families: tuple[s
                 out.append({"scene": scene, "objective": "–", "reason": f"cannot load the scene: {exc}"})
                 continue
             digest = hashlib.sha256(problem.scene.content).hexdigest()[:16]
+            landscapes: list = []  # the states, computed once for both objectives
             for objective in OBJECTIVES:
                 start = time.perf_counter()
                 try:
-                    optimum = best_achievable(problem, objective)
+                    optimum = best_achievable(problem, objective, landscapes)
                 except NotAvailable as exc:
                     out.append({"scene": scene, "objective": objective, "reason": str(exc)})
                     break

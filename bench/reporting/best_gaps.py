@@ -106,9 +106,69 @@ def best_achievable_blocks(view, cells: pd.DataFrame) -> list:
     return blocks
 
 
-def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path) -> list:
+AT_BEST_M = 1e-4  # a comparable cell within 0.1 mm of the best achievable min clearance is "at the best"
+
+
+def paired_gaps(gaps: pd.DataFrame, reference: str, other: str) -> dict:
+    """``reference`` and ``other`` on the instances where both have a gap: the gaps side by side (mm), and how
+    often each is at the best (comparable and within ``AT_BEST_M``): both, only one, neither."""
+    mine = gaps.groupby(["scene", "label"]).first().reset_index()
+    wide = mine.pivot(index="scene", columns="label", values="gap_m")
+    comparable = mine.pivot(index="scene", columns="label", values="comparable")
+    if reference not in wide or other not in wide:
+        return {"pairs": 0}
+    both = wide[[reference, other]].dropna(how="any")
+    at_best = (comparable.loc[both.index, [reference, other]].astype(bool) & (both <= AT_BEST_M))
+    a, b = at_best[reference].to_numpy(), at_best[other].to_numpy()
+    return {"pairs": len(both), "reference_mm": both[reference].to_numpy() * 1e3,
+            "other_mm": both[other].to_numpy() * 1e3,
+            "comparable": comparable.loc[both.index, [reference, other]].astype(bool).all(axis=1).to_numpy(),
+            "both": int((a & b).sum()), "reference_only": int((a & ~b).sum()), "other_only": int((~a & b).sum()),
+            "neither": int((~a & ~b).sum())}
+
+
+def _paired_gap_view(family: str, gaps: pd.DataFrame, reference: str, figdir: Path) -> list:
+    """The paired view: per other method a table row (instances, at the best: both / only the reference / only the
+    other / neither) and a scatter of the reference's gap against the other's per instance."""
+    others = sorted(set(gaps.label) - {reference})
+    pairs = [(other, paired_gaps(gaps, reference, other)) for other in others]
+    pairs = [(other, p) for other, p in pairs if p["pairs"]]
+    if not pairs:
+        return []
+    rows = [[other, str(p["pairs"]), str(p["both"]), str(p["reference_only"]), str(p["other_only"]),
+             str(p["neither"])] for other, p in pairs]
+    fig, axes = plt.subplots(1, len(pairs), figsize=(3.6 * len(pairs), 3.8), squeeze=False)
+    for ax, (other, p) in zip(axes[0], pairs):
+        x, y, ok = p["reference_mm"], p["other_mm"], p["comparable"]
+        ax.scatter(x[ok], y[ok], s=10, label="both comparable")
+        ax.scatter(x[~ok], y[~ok], s=10, facecolors="none", edgecolors="tab:red", label="one flagged")
+        limits = [min(0.0, np.min(x), np.min(y)), max(np.max(x), np.max(y), 1e-3)]
+        ax.plot(limits, limits, color="grey", linewidth=0.8)
+        ax.set_xscale("symlog", linthresh=0.1)
+        ax.set_yscale("symlog", linthresh=0.1)
+        ax.set_xlabel(f"{reference}: gap [mm]")
+        ax.set_ylabel(f"{other}: gap [mm]")
+        ax.set_title(f"{p['pairs']} instances", fontsize=9)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(f"{family}: gap to the best achievable, {reference} against each method per instance "
+                 "(above the diagonal: the other is further from the best)", fontsize=9)
+    out = figdir / f"family_{family}_best_gap_paired.png"
+    fig.savefig(out, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return [Table(f"Family {family}: the gap to the best achievable, paired by instance: on the instances where "
+                  f"{reference} and the method both ran, how often each is at the best (comparable and within "
+                  f"{AT_BEST_M * 1e3:g} mm of it). On one instance the gaps differ exactly as the min clearances do "
+                  "(one optimum for both), so their difference is tested in the paired clearance table above",
+                  ["method", "instances", "both at the best", f"only {reference}", "only the method", "neither"],
+                  rows),
+            Figure(out, f"{family}: {reference}'s gap against each method's, one point per instance (symmetric log "
+                        "scales; hollow: a flagged cell, off the manifold or over the speed limit)")]
+
+
+def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, reference: str | None = None) -> list:
     """A family's instances with a stored optimum: per method the comparable instances, the median gap with its
-    order-statistic interval, the share within 0.1 mm of the best, and a box plot of the gaps."""
+    order-statistic interval, the share within 0.1 mm of the best, and a box plot of the gaps; then the paired
+    view against ``reference``."""
     optima = {s: o for s, o in stored_optima(view).items() if family_of(s) == family}
     gaps = cell_gaps(cells, optima)
     if gaps.empty:
@@ -117,7 +177,7 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path) -> l
     for label, g in sorted(gaps.groupby("label"), key=lambda kv: kv[0]):
         comparable = g[g.comparable]
         median, low, high = median_interval(comparable.gap_m.to_numpy()) if len(comparable) else (np.nan,) * 3
-        within = int((comparable.gap_m <= 1e-4).sum())
+        within = int((comparable.gap_m <= AT_BEST_M).sum())
         rows.append([label, str(g.scene.nunique()), str(len(comparable)),
                      "–" if median != median else f"{median * 1e3:.3g} [{low * 1e3:.3g}, {high * 1e3:.3g}]",
                      f"{within}/{len(comparable)}" if len(comparable) else "–",
@@ -139,4 +199,5 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path) -> l
                   "best; the median gap of all cells (flagged ones included)",
                   ["method", "instances", "comparable", "median gap [mm]", "within 0.1 mm", "median gap, all [mm]"],
                   rows),
-            Figure(out, f"{family}: gap to the best achievable min clearance per method (symmetric log scale)")]
+            Figure(out, f"{family}: gap to the best achievable min clearance per method (symmetric log scale)"),
+            *(_paired_gap_view(family, gaps, reference, figdir) if reference else [])]

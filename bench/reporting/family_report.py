@@ -296,7 +296,7 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
             blocks.append(Figure(figure, f"{fc.family}: max tracking error, min clearance, velocity fluctuation and "
                                          "per-step time over the instances"))
         if view is not None:
-            blocks.extend(family_gap_blocks(fc.family, view, fc.cells, figdir))
+            blocks.extend(family_gap_blocks(fc.family, view, fc.cells, figdir, fc.reference))
         figure = paired_differences_figure(fc, margin, figdir / f"family_{fc.family}_paired.png")
         if figure:
             blocks.append(Figure(figure, f"{fc.family}: paired min-clearance differences, {fc.reference} − each "
