@@ -177,7 +177,8 @@ def _cmd_best(args: argparse.Namespace) -> int:
         print(f"{row['scene']:<28} {row['objective']:<18} {row['value'] * scale:12.6g} {unit:<3} grid {row['grid']:>5} "
               f"bound {row['bound'] * scale:.3g}  {row['seconds']:.1f} s", flush=True)
 
-    rows = store_optima(args.dir, instances=args.instances, progress=shown, families=tuple(args.family or ()))
+    rows = store_optima(args.dir, instances=args.instances, progress=shown, families=tuple(args.family or ()),
+                        workers=args.workers)
     for row in rows:
         if "reason" in row:
             print(f"{row['scene']:<28} not available: {row['reason']}")
@@ -293,6 +294,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="also the first N instances of each scene family in the store (default 0)")
     best.add_argument("--family", action="append", metavar="NAME",
                       help="only these families' instances (repeatable; default: every family in the store)")
+    best.add_argument("--workers", type=positive_int, default=1, metavar="N",
+                      help="scenes computed on N processes at once (default 1); the store is written by one")
     best.set_defaults(func=_cmd_best)
     explore = sub.add_parser("explore", help="write a static results explorer (HTML) for a store")
     explore.add_argument("dir", help="results directory")

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from redbench.robots.base import ManifoldPoint, Robot, SearchedPoseManifold
-from redbench.robots.panda_ik import BRANCHES, panda_ik
+from redbench.robots.panda_ik import BRANCHES, panda_ik, panda_ik_many
 
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 
@@ -35,6 +35,12 @@ class PandaPoseManifold(SearchedPoseManifold):
         q = panda_ik(target.rotation, target.translation, float(np.atleast_1d(theta_s)[0]), branch,
                      self.lower, self.upper)
         return ManifoldPoint(q, q is not None)
+
+    def configurations(self, target: pin.SE3, thetas: np.ndarray, branch: int,
+                       near: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`configuration` at every q7 of ``thetas`` (M,) at once (``panda_ik_many``): M × 7, NaN rows where
+        infeasible; ``near`` is not needed (every joint's range is under 2π)."""
+        return panda_ik_many(target.rotation, target.translation, thetas, branch, self.lower, self.upper)
 
 
 def build() -> Robot:

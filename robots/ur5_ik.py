@@ -9,10 +9,13 @@ For a flange pose ``(R, p)`` in the DH base frame (after Hawkins 2013, derived h
 1. ``p5 = p − d6 z6``; joint 2–4 axes are parallel to ``z1 = (sin θ1, −cos θ1, 0)`` and ``p5 · z1 = d4``:
    ``θ1 = ψ + asin(d4/ρ)`` or ``ψ + π − asin(d4/ρ)`` (``ρ, ψ`` the polar coordinates of p5 in x-y),
    infeasible where ``ρ < d4`` (shoulder bit s);
-2. ``u = Rᵀ z1 = (sin θ5 cos θ6, −sin θ5 sin θ6, cos θ5)``: ``θ5 = ±acos(u_z)`` (wrist bit w),
-   ``θ6 = atan2(−u_y / sin θ5, u_x / sin θ5)``; a wrist singularity (``|sin θ5| < 1e-9``) has no solution;
+2. ``u = Rᵀ z1 = (sin θ5 cos θ6, −sin θ5 sin θ6, cos θ5)``: ``θ5 = ±atan2(|(u_x, u_y)|, u_z)`` (wrist bit w;
+   ``acos(u_z)`` would carry √ε ≈ 1.5e-8 of noise near θ5 = 0), ``θ6 = atan2(−u_y / sin θ5, u_x / sin θ5)``; a
+   wrist singularity (``|sin θ5| < WRIST_EPS``, far above the 1e-16 noise of ``|(u_x, u_y)|``) has no solution;
 3. ``T14 = T01⁻¹ T06 T56⁻¹ T45⁻¹ = Rz(θ2 + θ3 + θ4) Rx(π/2)`` shifted by ``d4`` along z, whose x-y
-   origin ``(a2 c2 + a3 c23, a2 s2 + a3 s23)`` is a planar 2R: ``θ3 = ±acos(c3)`` (elbow bit e),
+   origin ``(a2 c2 + a3 c23, a2 s2 + a3 s23)`` is a planar 2R: ``|θ3| = π − γ`` (elbow bit e the sign), γ the
+   triangle's angle at the elbow by ``triangle_angle`` (not ``acos(c3)``, which loses √ε where the elbow is
+   straight or folded; the reach holds within ``REACH_TOLERANCE``),
    ``θ2 = atan2(y, x) − atan2(a3 sin θ3, a2 + a3 cos θ3)``, ``θ4 = θ234 − θ2 − θ3``.
 
 Solution index ``4 s + 2 w + e`` ∈ 0…7; angles in [−π, π] (``math.remainder``).
@@ -24,11 +27,14 @@ import math
 
 import numpy as np
 
+from redbench.robots.planar_geometry import triangle_angle, triangle_angles
+
 D = (0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823)
 A = (0.0, -0.425, -0.39225, 0.0, 0.0, 0.0)
 ALPHA = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 SOLUTIONS = tuple(range(8))
-WRIST_EPS = 1e-9  # |sin θ5| below this: wrist singularity, θ6 undetermined
+WRIST_EPS = 1e-7  # |sin θ5| below this: wrist singularity, θ6 undetermined (θ6's error ≈ 1e-16 / |sin θ5|)
+REACH_TOLERANCE = 1e-9  # m: the shoulder's ρ ≥ d4 and the elbow's reach hold within this: rounding, not reach
 
 
 def dh_transform(i: int, theta: float) -> np.ndarray:
@@ -52,15 +58,15 @@ def ur5_ik(R: np.ndarray, p: np.ndarray, solution: int) -> tuple[float, ...] | N
     d1, d4, d5, d6 = D[0], D[3], D[4], D[5]
     p5x, p5y, p5z = px - d6 * r02, py - d6 * r12, pz - d6 * r22
     rho = math.hypot(p5x, p5y)
-    if rho < d4:
+    if rho < d4 - REACH_TOLERANCE or rho == 0.0:
         return None
     psi = math.atan2(p5y, p5x)
-    alpha = math.asin(d4 / rho)
+    alpha = math.asin(min(1.0, d4 / rho))
     theta1 = psi + alpha if s_bit == 0 else psi + math.pi - alpha
     c1, s1 = math.cos(theta1), math.sin(theta1)
     # u = Rᵀ z1, z1 = (s1, −c1, 0)
     ux, uy, uz = r00 * s1 - r10 * c1, r01 * s1 - r11 * c1, r02 * s1 - r12 * c1
-    theta5 = math.acos(min(1.0, max(-1.0, uz)))
+    theta5 = math.atan2(math.hypot(ux, uy), uz)
     if w_bit == 1:
         theta5 = -theta5
     s5, c5 = math.sin(theta5), math.cos(theta5)
@@ -73,10 +79,12 @@ def ur5_ik(R: np.ndarray, p: np.ndarray, solution: int) -> tuple[float, ...] | N
     x4x, x4y, x4z = r00 * a + r01 * b + r02 * c, r10 * a + r11 * b + r12 * c, r20 * a + r21 * b + r22 * c
     p3x, p3y, p3z = p5x - d5 * z4x - d4 * s1, p5y - d5 * z4y + d4 * c1, p5z - d5 * z4z
     x, y = p3x * c1 + p3y * s1, p3z - d1
-    c3 = (x * x + y * y - A[1] ** 2 - A[2] ** 2) / (2 * A[1] * A[2])
-    if abs(c3) > 1.0:
+    r = math.hypot(x, y)
+    if r > -A[1] - A[2] + REACH_TOLERANCE or r < abs(A[1] - A[2]) - REACH_TOLERANCE:
         return None
-    theta3 = math.acos(c3) if e_bit == 0 else -math.acos(c3)
+    theta3 = math.pi - triangle_angle(-A[1], -A[2], r)  # |θ3| = π − the triangle's angle at the elbow
+    if e_bit == 1:
+        theta3 = -theta3
     theta2 = math.atan2(y, x) - math.atan2(A[2] * math.sin(theta3), A[1] + A[2] * math.cos(theta3))
     theta234 = math.atan2(x4z, x4x * c1 + x4y * s1)
     theta4 = theta234 - theta2 - theta3
@@ -93,13 +101,13 @@ def ur5_ik_many(R: np.ndarray, positions: np.ndarray, solution: int) -> np.ndarr
     d1, d4, d5, d6 = D[0], D[3], D[4], D[5]
     p5x, p5y, p5z = px - d6 * r02, py - d6 * r12, pz - d6 * r22
     rho = np.hypot(p5x, p5y)
-    feasible = rho >= d4
+    feasible = (rho >= d4 - REACH_TOLERANCE) & (rho > 0.0)
     psi = np.arctan2(p5y, p5x)
     alpha = np.arcsin(np.minimum(1.0, d4 / np.where(feasible, rho, 1.0)))
     theta1 = psi + alpha if s_bit == 0 else psi + math.pi - alpha
     c1, s1 = np.cos(theta1), np.sin(theta1)
     ux, uy, uz = r00 * s1 - r10 * c1, r01 * s1 - r11 * c1, r02 * s1 - r12 * c1
-    theta5 = np.arccos(np.clip(uz, -1.0, 1.0))
+    theta5 = np.arctan2(np.hypot(ux, uy), uz)
     if w_bit == 1:
         theta5 = -theta5
     s5, c5 = np.sin(theta5), np.cos(theta5)
@@ -112,9 +120,9 @@ def ur5_ik_many(R: np.ndarray, positions: np.ndarray, solution: int) -> np.ndarr
     x4x, x4y, x4z = r00 * a + r01 * b + r02 * c, r10 * a + r11 * b + r12 * c, r20 * a + r21 * b + r22 * c
     p3x, p3y, p3z = p5x - d5 * z4x - d4 * s1, p5y - d5 * z4y + d4 * c1, p5z - d5 * z4z
     x, y = p3x * c1 + p3y * s1, p3z - d1
-    c3 = (x * x + y * y - A[1] ** 2 - A[2] ** 2) / (2 * A[1] * A[2])
-    feasible &= np.abs(c3) <= 1.0
-    theta3 = np.arccos(np.clip(c3, -1.0, 1.0))
+    r = np.hypot(x, y)
+    feasible &= (r <= -A[1] - A[2] + REACH_TOLERANCE) & (r >= abs(A[1] - A[2]) - REACH_TOLERANCE)
+    theta3 = math.pi - triangle_angles(-A[1], -A[2], r)
     if e_bit == 1:
         theta3 = -theta3
     theta2 = np.arctan2(y, x) - np.arctan2(A[2] * np.sin(theta3), A[1] + A[2] * np.cos(theta3))

@@ -27,6 +27,7 @@ from redbench.robots.ur5_ik import SOLUTIONS, ur5_ik, ur5_ik_many
 URDF = Path(__file__).parent / "urdf" / "ur5_rail.urdf"
 ARM_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
               "wrist_3_joint")
+LIMIT_TOLERANCE = 1e-10  # rad: an arm joint this far past its limit by rounding is put on it
 DH_BASE = pin.SE3(np.diag([-1.0, -1.0, 1.0]), np.zeros(3))  # base_link → the DH base frame: Rz(π)
 # (link, joint, start, end, radius): capsules in the joint's frame (m), see the module docstring
 CAPSULES = (
@@ -78,13 +79,13 @@ class RailPoseManifold(SearchedPoseManifold):
             if near is not None:  # the equivalent angle nearest to near's
                 angle += 2 * math.pi * round((float(near[j]) - angle) / (2 * math.pi))
             low, high = self.limits[j]
-            if angle < low:
+            if angle < low - LIMIT_TOLERANCE:
                 angle += 2 * math.pi
-            elif angle > high:
+            elif angle > high + LIMIT_TOLERANCE:
                 angle -= 2 * math.pi
-            if not low <= angle <= high:
+            if not low - LIMIT_TOLERANCE <= angle <= high + LIMIT_TOLERANCE:
                 return ManifoldPoint(None, False)
-            q.append(angle)
+            q.append(min(high, max(low, angle)))  # a joint past its limit by rounding is put on it
         return ManifoldPoint(np.array(q), True)
 
     def configurations(self, target: pin.SE3, thetas: np.ndarray, branch: int,
@@ -98,11 +99,11 @@ class RailPoseManifold(SearchedPoseManifold):
         arm = ur5_ik_many(rotation, origin[None, :] - rail[:, None] * self.to_dh[:, 0][None, :], branch)
         if near is not None:
             arm = arm + 2 * math.pi * np.round((np.asarray(near, float)[:, 1:] - arm) / (2 * math.pi))
-        low, high = self.lower[1:], self.upper[1:]
+        low, high = self.lower[1:] - LIMIT_TOLERANCE, self.upper[1:] + LIMIT_TOLERANCE
         arm = np.where(arm < low, arm + 2 * math.pi, np.where(arm > high, arm - 2 * math.pi, arm))
-        q = np.column_stack([rail, arm])
-        outside = ~np.all((q >= self.lower) & (q <= self.upper), axis=1)  # NaN rows compare False: outside
-        q[outside] = np.nan
+        inside = np.all((arm >= low) & (arm <= high), axis=1) & (rail >= self.lower[0]) & (rail <= self.upper[0])
+        q = np.column_stack([rail, np.clip(arm, self.lower[1:], self.upper[1:])])
+        q[~inside] = np.nan  # NaN rows compare False: outside
         return q
 
 

@@ -186,7 +186,7 @@ def test_a_familys_gap_to_the_best_achievable_is_reported(tmp_path):
     text = build_report(tmp_path / "out")[0].read_text()
     section = text[text.index("gap to the best achievable min clearance on the instances"):]
     row = next(line for line in section.splitlines() if line.startswith("| stepwise | 6 | 6 |"))
-    assert f"| {np.median(gaps) * 1e3:.3g} [" in row
+    assert f"| {np.median(gaps) * 1e3:.3g} [" in row and row.rstrip().endswith("| 0 |")  # none above the best
     assert "| gpm | 6 | 0 |" in section  # not one gpm cell tracks exactly: none comparable
     assert (tmp_path / "out" / "figures" / "family_planar3r-near-path_best_gap.png").is_file()
     # the paired view: gpm is never comparable, so never at the best; stepwise is where its gap ≤ 0.1 mm

@@ -49,16 +49,96 @@ def coverage(robot, seed: int):
 
 
 def test_panda_q7_manifold_against_pinocchio_fk():
-    """Every solution reproduces its pose to 1e-10 m / 1e-10 rad; the configurations it misses are
-    exactly those with q4 above the formula's range (the stretched elbow, q4 ∈ (−0.467, −0.0698])."""
+    """Every solution reproduces its pose to 1e-10 m / 1e-10 rad, and the eight branches (He & Liu's four and the
+    mirrored elbow's four) find every uniformly drawn configuration again; each mirrored-elbow configuration has
+    q4 above He & Liu's range (q4 > −0.467), where their four branches alone found 86.55 %."""
     robot = load_robot("panda")
     worst, share, missed = coverage(robot, seed=1)
     print(f"panda: worst FK error {worst:.2e}, covered {share:.2%}, missed {len(missed)}")
     assert worst < 1e-10
-    assert 0.85 < share < 0.9  # measured 86.55 % of uniformly drawn configurations
-    assert np.all(missed[:, 3] > Q4_COVERED_MAX - 1e-9)
-    # and every configuration with q4 in the covered range is found again
-    assert len(missed) == round((1 - share) * POSES)
+    assert share >= 0.999  # measured 100 % of 10 000 (and of 30 000)
+    manifold = robot.manifolds["pose"]
+    rng = np.random.default_rng(4)
+    for q in rng.uniform(robot.q_lower, robot.q_upper, size=(300, 7)):
+        pose = robot.frame_placement(q)
+        found = [b for b in manifold.branches
+                 if (solution := manifold.configuration(pose, q[6:], b).q) is not None
+                 and np.max(np.abs(solution - q)) < 1e-7]
+        assert found and all((b >= 4) == (q[3] > Q4_COVERED_MAX) for b in found)
+
+
+def _found_again(robot, q: np.ndarray, tolerance: float) -> tuple[bool, float]:
+    """Whether some branch gives q back (to ``tolerance`` rad) from its pose, and the worst FK error of any."""
+    manifold = robot.manifolds["pose"]
+    s = manifold.self_motion[0]
+    pose = robot.frame_placement(q)
+    back, worst = False, 0.0
+    for branch in manifold.branches:
+        solution = manifold.configuration(pose, q[s:s + 1], branch, near=q).q
+        if solution is not None:
+            worst = max(worst, *pose_errors(robot, solution, pose))
+            back = back or float(np.max(np.abs(solution - q))) < tolerance
+    return back, worst
+
+
+PANDA_Q4_FLAT = float(Q4_COVERED_MAX)
+
+
+@pytest.mark.parametrize("name, joint, value", [
+    ("panda", 3, PANDA_Q4_FLAT), ("panda", 4, np.pi / 2), ("panda", 4, -np.pi / 2), ("panda", 1, 1e-7),
+    *[("panda", j, side) for j in range(7) for side in ("lower", "upper")],
+    ("ur5-rail", 3, 0.0), ("ur5-rail", 3, -np.pi), ("ur5-rail", 3, np.pi),
+    *[("ur5-rail", j, side) for j in (0, 1, 2, 4, 6) for side in ("lower", "upper")],
+])
+def test_the_analytic_manifolds_keep_their_boundaries(name, joint, value):
+    """Configurations on a singular set or a joint limit (the Panda's flat shoulder–elbow–wrist triangle at
+    q4 = −0.467, q5 = ±π/2, q2 ≈ 0, every joint at each limit; the UR5's straight and folded elbow and its joints
+    at their limits) are found again: 98 % within 1e-6 rad (the rest lie where the IK's own conditioning is
+    √ε), 100 % at a limit, and every solution reproduces its pose to 1e-10. Before the reach and limit
+    tolerances: 31 % (Panda q4 = −0.467), 24 % (q5 = −π/2), 46–88 % at a limit, 63 % (UR5, straight elbow)."""
+    robot = load_robot(name)
+    rng = np.random.default_rng(11)
+    configurations = rng.uniform(robot.q_lower, robot.q_upper, size=(400, robot.nq))
+    if isinstance(value, str):
+        configurations[:, joint] = robot.q_lower[joint] if value == "lower" else robot.q_upper[joint]
+    else:
+        configurations[:, joint] = value
+    results = [_found_again(robot, q, 1e-6) for q in configurations]
+    share = np.mean([back for back, _ in results])
+    assert max(worst for _, worst in results) < 1e-10
+    assert share >= (1.0 if isinstance(value, str) else 0.98), share
+
+
+def test_the_ur5_wrist_singularity_returns_no_solution_rather_than_a_wrong_one():
+    """At θ5 = 0 exactly (θ4 and θ6 about one axis) no branch may return a configuration off the pose: ``acos``'s
+    √ε noise once let ``|sin θ5|`` pass the threshold with 2.1e-8 m of error; the ``atan2`` form returns None."""
+    robot = load_robot("ur5-rail")
+    rng = np.random.default_rng(12)
+    for q in rng.uniform(robot.q_lower, robot.q_upper, size=(300, robot.nq)):
+        q[5] = 0.0
+        assert _found_again(robot, q, 1e-6)[1] < 1e-10
+
+
+def test_degenerate_panda_targets_return_none_never_an_exception():
+    """Targets whose construction is undetermined: the wrist point p6 on the shoulder p2 (L26 = 0), on the
+    vertical through it (q2 = 0, q1 undetermined), the TCP at the origin: None or a solution on the pose, never
+    an exception (once ``ZeroDivisionError``)."""
+    from redbench.robots.panda_ik import A7, D1, D7E
+
+    robot = load_robot("panda")
+    rng = np.random.default_rng(13)
+    for _ in range(200):
+        rotation = pin.SE3.Random().rotation
+        q7 = rng.uniform(robot.q_lower[6], robot.q_upper[6])
+        angle = q7 - np.pi / 4
+        x6 = rotation @ np.array([np.cos(angle), -np.sin(angle), 0.0])
+        on_shoulder = np.array([0.0, 0.0, D1]) + D7E * rotation[:, 2] + A7 * x6
+        above = on_shoulder + np.array([0.0, 0.0, rng.uniform(0.1, 0.6)])
+        for position in (on_shoulder, above, np.zeros(3)):
+            for branch in range(8):
+                solution = panda_ik(rotation, position, q7, branch, robot.q_lower, robot.q_upper)
+                if solution is not None:
+                    assert max(pose_errors(robot, solution, pin.SE3(rotation, position))) < 1e-10
 
 
 def test_panda_ik_degrades_gracefully_near_q2_zero():
@@ -70,7 +150,7 @@ def test_panda_ik_degrades_gracefully_near_q2_zero():
         q[1] = rng.uniform(-0.045, 0.045)
         q[3] = min(q[3], -0.5)
         pose = robot.frame_placement(q)
-        for branch in range(4):
+        for branch in range(8):
             solution = panda_ik(pose.rotation, pose.translation, q[6], branch, robot.q_lower, robot.q_upper)
             if solution is not None:
                 assert max(pose_errors(robot, solution, pose)) < 1e-10

@@ -74,7 +74,7 @@ def velocity_limits(problem) -> tuple[np.ndarray, str]:
     return np.asarray(problem.robot.v_max, float), "the URDF's velocity limits"
 
 
-SECTIONS, SECTION_ROUNDS = 16, 13  # a feasibility boundary between two grid points, found to spacing / 16^13 (2^-52)
+SECTIONS, SECTION_ROUNDS = 64, 9  # a feasibility boundary between two grid points, found to spacing / 64^9 (2^-54)
 
 
 class Landscape:
@@ -163,7 +163,7 @@ class Landscape:
 
     def _boundaries_at(self, k: int):
         """The feasibility boundaries at sample k between neighbouring grid values, all at once: each bracket
-        [inside, outside] is cut into ``SECTIONS`` parts per round (``SECTION_ROUNDS`` rounds, as fine as 50
+        [inside, outside] is cut into ``SECTIONS`` parts per round (``SECTION_ROUNDS`` rounds, finer than 50
         halvings) and narrowed to the part where feasibility first fails, seen from its feasible side."""
         feasible = np.isfinite(self.q[k][:, 0])
         change = np.flatnonzero(feasible[:-1] != feasible[1:])

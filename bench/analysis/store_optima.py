@@ -28,16 +28,45 @@ def _scene_paths(run: dict | None, names: set[str]) -> dict[str, str]:
     return {c.scene: c.scene_path for c in matrix.cells if c.scene in names}
 
 
-def store_optima(directory, instances: int = 0, progress=None, families: tuple[str, ...] = ()) -> list[dict]:
-    """Compute (or read from the disk cache) both optima of every scene of a store's latest run that has a 1-D
-    analytic manifold, and of the first ``instances`` instances of each family in it (of ``families`` only,
-    when given), and store them beside the cells (table ``optima``). Returns one row per scene and objective:
-    scene, objective, value, grid, bound, seconds, or the reason it is not available."""
+def _optima_of(scene: str, source: str) -> list[dict]:
+    """Both optima of one scene (``source`` its name or file), computed or read from the disk cache, one dict per
+    objective: scene, objective, and the Optimum with its seconds, or the reason it is not available (a picklable
+    job for a worker process)."""
     import time
 
     from redbench.errors import RedbenchError
-    from redbench.problem.instance_names import family_of, split_instance_name
     from redbench.problem.problem import load_problem
+
+    try:
+        problem = load_problem(source)
+    except RedbenchError as exc:
+        return [{"scene": scene, "objective": "–", "reason": f"cannot load the scene: {exc}"}]
+    digest = hashlib.sha256(problem.scene.content).hexdigest()[:16]
+    landscapes: list = []  # the states, computed once for both objectives
+    out = []
+    for objective in OBJECTIVES:
+        start = time.perf_counter()
+        try:
+            optimum = best_achievable(problem, objective, landscapes)
+        except NotAvailable as exc:
+            out.append({"scene": scene, "objective": objective, "reason": str(exc)})
+            break
+        out.append({"scene": scene, "objective": objective, "digest": digest, "optimum": optimum,
+                    "seconds": time.perf_counter() - start})
+    return out
+
+
+def store_optima(directory, instances: int = 0, progress=None, families: tuple[str, ...] = (),
+                 workers: int = 1) -> list[dict]:
+    """Compute (or read from the disk cache) both optima of every scene of a store's latest run that has a 1-D
+    analytic manifold, and of the first ``instances`` instances of each family in it (of ``families`` only,
+    when given), on ``workers`` processes, and store them beside the cells (table ``optima``, written by this
+    process alone). Returns one row per scene and objective: scene, objective, value, grid, bound, seconds, or
+    the reason it is not available."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from redbench.problem.instance_names import family_of, split_instance_name
     from redbench.running.store import Store
 
     store = Store(directory)
@@ -48,33 +77,38 @@ def store_optima(directory, instances: int = 0, progress=None, families: tuple[s
         chosen = [s for s in scenes if family_of(s) == s or (split_instance_name(s)[1] < instances
                                                               and (not families or family_of(s) in families))]
         paths = _scene_paths(latest, {s for s in chosen if family_of(s) == s})
+        jobs = [(scene, paths.get(scene, scene)) for scene in chosen]
+        if workers > 1 and len(jobs) > 1:
+            # spawned, not forked: a worker inherits no open store or library threads
+            pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+            results = pool.map(_optima_of, *zip(*jobs))
+        else:
+            pool, results = None, (_optima_of(*job) for job in jobs)
         out = []
-        for scene in chosen:
-            try:
-                problem = load_problem(paths.get(scene, scene))
-            except RedbenchError as exc:
-                out.append({"scene": scene, "objective": "–", "reason": f"cannot load the scene: {exc}"})
-                continue
-            digest = hashlib.sha256(problem.scene.content).hexdigest()[:16]
-            landscapes: list = []  # the states, computed once for both objectives
-            for objective in OBJECTIVES:
-                start = time.perf_counter()
-                try:
-                    optimum = best_achievable(problem, objective, landscapes)
-                except NotAvailable as exc:
-                    out.append({"scene": scene, "objective": objective, "reason": str(exc)})
-                    break
-                seconds = time.perf_counter() - start
-                if not np.isfinite(optimum.value):  # never stored as a number: said, and left out
-                    out.append({"scene": scene, "objective": objective, "reason": "no trajectory on q0's branch "
-                                "keeps every joint within its velocity limit at every sample"})
-                    store.delete_optimum(scene, objective)
-                    continue
-                store.write_optimum(scene, digest, optimum, seconds)
-                out.append({"scene": scene, "objective": objective, "value": optimum.value, "grid": optimum.grid,
-                            "bound": optimum.bound, "seconds": seconds})
-                if progress:
-                    progress(out[-1])
+        try:
+            for rows in results:
+                for row in rows:
+                    out.append(_stored(store, row))
+                    if progress and "value" in out[-1]:
+                        progress(out[-1])
+        finally:
+            if pool is not None:
+                pool.shutdown(cancel_futures=True)
         return out
     finally:
         store.close()
+
+
+def _stored(store, row: dict) -> dict:
+    """One objective's result written to the store (a finite optimum) or said (never a number where no
+    trajectory fits the limits); the row the caller prints."""
+    if "optimum" not in row:
+        return row
+    scene, objective, optimum = row["scene"], row["objective"], row["optimum"]
+    if not np.isfinite(optimum.value):
+        store.delete_optimum(scene, objective)
+        return {"scene": scene, "objective": objective, "reason": "no trajectory on q0's branch keeps every joint "
+                "within its velocity limit at every sample"}
+    store.write_optimum(scene, row["digest"], optimum, row["seconds"])
+    return {"scene": scene, "objective": objective, "value": optimum.value, "grid": optimum.grid,
+            "bound": optimum.bound, "seconds": row["seconds"]}

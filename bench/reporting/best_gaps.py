@@ -178,10 +178,11 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
         comparable = g[g.comparable]
         median, low, high = median_interval(comparable.gap_m.to_numpy()) if len(comparable) else (np.nan,) * 3
         within = int((comparable.gap_m <= AT_BEST_M).sum())
+        beyond = int((comparable.gap_m < -comparable.bound_m - 1e-12).sum())  # must be 0: the optimum's own check
         rows.append([label, str(g.scene.nunique()), str(len(comparable)),
                      "–" if median != median else f"{median * 1e3:.3g} [{low * 1e3:.3g}, {high * 1e3:.3g}]",
                      f"{within}/{len(comparable)}" if len(comparable) else "–",
-                     f"{np.median(g.gap_m) * 1e3:.3g}"])
+                     f"{np.median(g.gap_m) * 1e3:.3g}", str(beyond) if len(comparable) else "–"])
         data.append(g.gap_m.to_numpy() * 1e3)
         labels.append(label)
     fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(data), 4.5))
@@ -196,8 +197,9 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
     return [Table(f"Family {family}: gap to the best achievable min clearance on the instances with an optimum "
                   "(`redbench best --instances N`); comparable: on the manifold and within the step limits; the "
                   "median gap of the comparable cells with its 95 % order-statistic interval; within 0.1 mm of the "
-                  "best; the median gap of all cells (flagged ones included)",
-                  ["method", "instances", "comparable", "median gap [mm]", "within 0.1 mm", "median gap, all [mm]"],
-                  rows),
+                  "best; the median gap of all cells (flagged ones included); comparable cells above the best by more "
+                  "than its bound (0 unless the optimum is wrong: a check, not a result)",
+                  ["method", "instances", "comparable", "median gap [mm]", "within 0.1 mm", "median gap, all [mm]",
+                   "above the best"], rows),
             Figure(out, f"{family}: gap to the best achievable min clearance per method (symmetric log scale)"),
             *(_paired_gap_view(family, gaps, reference, figdir) if reference else [])]
