@@ -43,7 +43,7 @@ _PUBLIC = {
     "ParameterError": "redbench.errors",
     # problems and robots
     "Problem": "redbench.problem.problem",
-    "load_problem": "redbench.problem.problem",
+    "load_problem": "redbench.problem.catalog",
     "Robot": "redbench.robots.base",
     "Manifold": "redbench.robots.base",
     "ManifoldPoint": "redbench.robots.base",

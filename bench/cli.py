@@ -31,7 +31,7 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
 
 def _cmd_show(args: argparse.Namespace) -> int:
     from redbench.method.registry import check_scene_method_defaults
-    from redbench.problem.problem import load_problem
+    from redbench.problem.catalog import load_problem
     from redbench.reporting.show import describe, plot_scene
 
     if args.plot and Path(args.plot).is_dir():

@@ -7,15 +7,18 @@ from collections.abc import Callable
 from functools import cache
 
 from redbench.errors import UnknownNameError
-from redbench.robots import panda, planar3r, ur5_rail, window
 from redbench.robots.base import Robot
 from redbench.robots.limits import robot_limits
+from redbench.robots.panda import build as build_panda
+from redbench.robots.planar3r import build as build_planar3r
+from redbench.robots.ur5_rail import build as build_ur5_rail
+from redbench.robots.window import build as build_window
 
 _BUILDERS: dict[str, Callable[[], Robot]] = {
-    "planar3r": planar3r.build,
-    "window-manipulator": window.build,
-    "panda": panda.build,
-    "ur5-rail": ur5_rail.build,
+    "planar3r": build_planar3r,
+    "window-manipulator": build_window,
+    "panda": build_panda,
+    "ur5-rail": build_ur5_rail,
 }
 ROBOT_NAMES = tuple(sorted(_BUILDERS))
 

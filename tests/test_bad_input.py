@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from redbench.errors import InfeasibleProblemError, RedbenchError, SceneFileError, UnknownNameError
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from redbench.problem.scene import SCENES_DIR
 from redbench.robots import load_robot
 

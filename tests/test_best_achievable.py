@@ -11,7 +11,7 @@ import pytest
 
 from redbench.analysis.best_achievable import NotAvailable, _states, converged, solve
 from redbench.method.registry import make_method
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from redbench.running.cell import harness_series
 from redbench.running.simulate import Trajectory, simulate
 from tests.test_bad_input_cli import S1_TEXT

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from redbench.errors import RobotFileError, SceneFileError
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from redbench.robots import load_robot
 from redbench.robots.limits import JointLimits, read_limits
 from redbench.running.executability import executability_metrics, limit_ratios, time_optimal_duration

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from redbench.errors import RedbenchError
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from redbench.problem.scene import SCENES_DIR, scene_names
 from redbench.running.matrix import MATRICES_DIR, load_matrix
 

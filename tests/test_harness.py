@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from redbench.problem.catalog import load_problem
 from redbench.problem.path import PathSamples
-from redbench.problem.problem import load_problem
 from redbench.reporting.claims import HOLDS
 from redbench.reporting.results_view import ResultsView
 from redbench.running.cell import harness_series

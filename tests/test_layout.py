@@ -116,3 +116,61 @@ def test_public_names_resolve_and_are_documented():
     assert set(redbench.__all__) <= set(dir(redbench))
     with pytest.raises(AttributeError, match="no attribute 'Nope'"):
         redbench.Nope  # noqa: B018
+
+
+def import_cycles(root: Path) -> list[list[str]]:
+    """The import cycles among the package's modules (lazy imports too), as strongly connected components of the
+    import graph with more than one module (Tarjan's algorithm); an import resolves to the longest known module
+    (``from redbench.robots.panda import build`` → ``redbench.robots.panda``)."""
+    modules = module_names(root)
+    graph = {}
+    for module, path in modules.items():
+        targets = set()
+        for _, target in imported(path):
+            while target and target not in modules:
+                target = target.rpartition(".")[0]
+            if target and target not in (module, "redbench"):
+                targets.add(target)
+        graph[module] = sorted(targets)
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                cycles.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return cycles
+
+
+def test_no_module_imports_itself_through_others():
+    """No import cycle anywhere in the package (once: scene ↔ families through problem and obstacles, and the
+    robots package ↔ its registry)."""
+    assert import_cycles(ROOT) == []
+
+
+def test_the_cycle_check_catches_a_planted_cycle(tmp_path):
+    for folder in FOLDERS:
+        (tmp_path / folder).mkdir()
+    (tmp_path / "bench" / "a.py").write_text("from redbench.b import x\n")
+    (tmp_path / "bench" / "b.py").write_text("def f():\n    from redbench.a import y\n")
+    assert import_cycles(tmp_path) == [["redbench.a", "redbench.b"]]

@@ -7,7 +7,7 @@ import pytest
 
 from redbench.errors import MethodFailure, ParameterError
 from redbench.method.registry import discover_methods, make_method
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from redbench.running.conformance import check_method
 from redbench.running.simulate import simulate
 from tests.handcalc import central_difference, fk_3r_joints, fk_window_joints, point_segment_distance

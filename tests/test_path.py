@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from tests.handcalc import fk_3r_joints
 
 

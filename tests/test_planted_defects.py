@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from redbench.reporting.claims import MISSING
 from redbench.reporting.compare import compare
 from redbench.running.cell import harness_series

@@ -8,7 +8,7 @@ import numpy as np
 
 from redbench.cli import main
 from redbench.method.registry import discover_methods, discover_sources, get_method, load_plugin_file, make_method
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from redbench.running.conformance import check_method
 from redbench.running.simulate import simulate
 

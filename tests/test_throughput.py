@@ -16,10 +16,10 @@ def _cells(tmp_path, methods=("gpm", "stepwise")):
 
 
 def _counting_loads(monkeypatch) -> list:
-    from redbench.problem import problem
+    from redbench.problem import catalog
 
-    loads, real = [], problem.load_problem
-    monkeypatch.setattr(problem, "load_problem", lambda name: loads.append(name) or real(name))
+    loads, real = [], catalog.load_problem
+    monkeypatch.setattr(catalog, "load_problem", lambda name: loads.append(name) or real(name))
     monkeypatch.setattr(cell_module, "_problems", type(cell_module._problems)())
     return loads
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from redbench.errors import InfeasibleProblemError, RedbenchError, SceneFileError
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from redbench.problem.scene import SCENES_DIR
 from redbench.reporting.compare import compare
 from redbench.running.matrix import load_matrix

@@ -35,7 +35,7 @@ def _optima_of(scene: str, source: str) -> list[dict]:
     import time
 
     from redbench.errors import RedbenchError
-    from redbench.problem.problem import load_problem
+    from redbench.problem.catalog import load_problem
 
     try:
         problem = load_problem(source)

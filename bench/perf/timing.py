@@ -24,7 +24,7 @@ import numpy as np
 from redbench.method.registry import discover_methods, make_method
 from redbench.perf.floors import floor_cannot_run, floor_for, floor_trajectory
 from redbench.perf.plain import lean_inputs
-from redbench.problem.problem import load_problem
+from redbench.problem.catalog import load_problem
 from redbench.running.cell import CellResult, harness_series
 from redbench.running.matrix import Cell
 from redbench.running.metrics import FLOOR_MARGIN, compute_metrics

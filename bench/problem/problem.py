@@ -1,8 +1,8 @@
 """A :class:`Problem`: what a method is handed, loaded from a scene file and checked.
 
-``load_problem(name_or_path)`` reads the scene, loads the robot, builds the obstacles into
-a Pinocchio ``GeometryModel`` with robot–obstacle pairs, the path from the task point at q0,
-the criterion, and checks that the problem can run: q0 within the joint limits, the path
+``problem_from_spec(scene)`` (``catalog.load_problem(name_or_path)`` reads the scene first) loads the
+robot, builds the obstacles into a Pinocchio ``GeometryModel`` with robot–obstacle pairs, the path from the
+task point at q0, the criterion, and checks that the problem can run: q0 within the joint limits, the path
 within reach (for robots with an analytic manifold, through its feasibility), and no
 obstacle overlapping the robot at q0.
 """
@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, replace
-from pathlib import Path as FilePath
 
 import numpy as np
 import pinocchio as pin
@@ -21,7 +20,7 @@ from redbench.problem.criterion import Criterion
 from redbench.problem.distances import DistanceEvaluator, DistanceModel
 from redbench.problem.obstacles import build_scene_geometry
 from redbench.problem.path import Path, PathSamples, Turn, chain
-from redbench.problem.scene import SceneSpec, read_scene
+from redbench.problem.scene import SceneSpec
 from redbench.robots import Robot, load_robot
 
 REACH_CHECK_SAMPLES = 400
@@ -111,12 +110,6 @@ def _build_path(scene: SceneSpec, start: np.ndarray, start_rotation: np.ndarray)
 
 def _fmt(values: np.ndarray, scale: float) -> str:
     return "(" + ", ".join(f"{v / scale:.6g}" for v in values) + ")"
-
-
-def load_problem(name_or_path: str | FilePath) -> Problem:
-    """Load and check a scene (by name such as ``paper-s1``, by path to a TOML file, or ``FAMILY#i``:
-    instance i of a scene family)."""
-    return problem_from_spec(read_scene(name_or_path))
 
 
 def problem_from_spec(scene: SceneSpec) -> Problem:

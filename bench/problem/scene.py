@@ -156,12 +156,11 @@ def _turn(s: TableReader, task_space: str) -> dict[str, Any]:
 
 
 def read_scene(name_or_path: str | Path) -> SceneSpec:
-    """Read and validate a scene file (by name or path) into SI units; ``FAMILY#i`` (a family name or
-    file, ``#``, an instance number) is instance i of a scene family (:mod:`families`)."""
-    if split_instance_name(name_or_path) is not None:  # the family machinery (pydantic) only for instances
-        from redbench.problem.families import instance_reference, instance_scene
-
-        return instance_scene(*instance_reference(name_or_path))
+    """Read and validate a scene file (by name or path) into SI units; a ``FAMILY#i`` reference is the catalog's
+    (:func:`redbench.problem.catalog.read_any_scene`)."""
+    if split_instance_name(name_or_path) is not None:
+        raise SceneFileError(Path(str(name_or_path)), None, "a family instance: read it through "
+                             "redbench.problem.catalog.read_any_scene")
     path = resolve_scene_path(name_or_path)
     try:
         if path.stat().st_size > MAX_FILE_BYTES:

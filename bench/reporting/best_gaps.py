@@ -137,7 +137,7 @@ def _paired_gap_view(family: str, gaps: pd.DataFrame, reference: str, figdir: Pa
         return []
     rows = [[other, str(p["pairs"]), str(p["both"]), str(p["reference_only"]), str(p["other_only"]),
              str(p["neither"])] for other, p in pairs]
-    fig, axes = plt.subplots(1, len(pairs), figsize=(3.6 * len(pairs), 3.8), squeeze=False)
+    fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 4.0), squeeze=False)
     for ax, (other, p) in zip(axes[0], pairs):
         x, y, ok = p["reference_mm"], p["other_mm"], p["comparable"]
         ax.scatter(x[ok], y[ok], s=10, label="both comparable")
@@ -149,6 +149,7 @@ def _paired_gap_view(family: str, gaps: pd.DataFrame, reference: str, figdir: Pa
         ax.set_xlabel(f"{reference}: gap [mm]")
         ax.set_ylabel(f"{other}: gap [mm]")
         ax.set_title(f"{p['pairs']} instances", fontsize=9)
+        ax.tick_params(labelsize=7)
     axes[0][0].legend(fontsize=7)
     fig.suptitle(f"{family}: gap to the best achievable, {reference} against each method per instance "
                  "(above the diagonal: the other is further from the best)", fontsize=9)

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from redbench.errors import RedbenchError  # noqa: E402
-from redbench.problem.problem import load_problem  # noqa: E402
+from redbench.problem.catalog import load_problem  # noqa: E402
 from redbench.reporting.drawing import draw_obstacles  # noqa: E402
 from redbench.reporting.drawing import three_views as drawing_three_views  # noqa: E402
 from redbench.reporting.results_view import ResultsView  # noqa: E402

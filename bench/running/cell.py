@@ -107,7 +107,7 @@ def reference_problem(cell: Cell):
     """``(problem, fingerprint)``: the harness's own problem for the cell's scene, loaded once per process and
     scene content (``cell.scene_digest``) and reused while its fingerprint is the one it was loaded with (the
     harness hands methods private copies only, so a changed fingerprint means a defect: it is loaded afresh)."""
-    from redbench.problem.problem import load_problem
+    from redbench.problem.catalog import load_problem
 
     key = (cell.scene_path, cell.scene_digest)
     if cell.scene_digest and key in _problems:

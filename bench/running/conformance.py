@@ -86,7 +86,7 @@ def _import_class(module: str, qualname: str, source: str | None):
 def _fresh_process_run(spec: tuple, scene_path: str, conn) -> None:
     """In a new interpreter: load the scene and the method class anew, run once, send q back."""
     try:
-        from redbench.problem.problem import load_problem
+        from redbench.problem.catalog import load_problem
 
         module, qualname, source, params = spec
         method = _import_class(module, qualname, source)(**params)
@@ -165,7 +165,7 @@ def check_method(make: Callable[[], Method], problem, *, tracking_tolerance: flo
 def check_method_everywhere(make: Callable[[], Method], **options) -> dict[str, Trajectory]:
     """``check_method`` on every built-in scene the method declares it can run; returns the
     trajectories by scene name (an AssertionError if it can run none)."""
-    from redbench.problem.problem import load_problem
+    from redbench.problem.catalog import load_problem
     from redbench.problem.scene import scene_names
 
     done = {}

@@ -36,8 +36,9 @@ from pathlib import Path
 from typing import Any
 
 from redbench.errors import MatrixFileError, RedbenchError
+from redbench.problem.catalog import read_any_scene
 from redbench.problem.named_files import resolve_named_file, toml_names
-from redbench.problem.scene import read_scene, resolve_scene_path, scene_names
+from redbench.problem.scene import resolve_scene_path, scene_names
 from redbench.problem.table_reader import MAX_FILE_BYTES, TableReader
 from redbench.running.metrics import PRACTICAL_MARGINS
 from redbench.running.version import code_version
@@ -281,7 +282,7 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                 else:
                     scene_path = resolve_scene_path(scene if not str(scene).endswith(".toml") else path.parent / scene)
                 if scene_path not in scene_cache:
-                    spec = read_scene(scene_path)
+                    spec = read_any_scene(scene_path)
                     scene_cache[scene_path] = (spec.content, spec.method_defaults)
             except RedbenchError as exc:
                 raise group.fail("scenes", str(exc)) from None

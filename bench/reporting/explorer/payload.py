@@ -84,8 +84,8 @@ def scene_facts(scenes: list[str], with_marks: set[str]) -> dict[str, dict]:
     radius where ``d_min`` is measured from obstacle centres, 0 where from surfaces) and the joint limits
     (``_joint_limits``), read from the scene or family file as it is now. A file that has gone or no longer
     reads gives ``robot: null``."""
+    from redbench.problem.catalog import read_any_scene as read_scene
     from redbench.problem.families import load_family, resolve_family_path
-    from redbench.problem.scene import read_scene
 
     robots: dict[str, str | None] = {}
     out: dict[str, dict] = {}
