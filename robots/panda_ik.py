@@ -48,7 +48,7 @@ THETA_H46 = math.atan(D5 / A4)
 THETA_342 = math.atan(D3 / A4)
 THETA_46H = math.atan(A4 / D5)
 BRANCHES = tuple(range(8))
-REACH_TOLERANCE = 1e-9  # m, and the relative slack of an asin argument: rounding, not reach
+REACH_TOLERANCE = 1e-12  # m, and the relative slack of an asin argument: rounding (≈ 1e-15), not reach
 # P within this (relative) distance of the vertical through p2: q1 undetermined, no solution
 VERTICAL_EPS = 1e-12
 DEGENERATE = 1e-12  # a length (m) or sine below this: the construction is undetermined, no solution

@@ -34,7 +34,7 @@ A = (0.0, -0.425, -0.39225, 0.0, 0.0, 0.0)
 ALPHA = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 SOLUTIONS = tuple(range(8))
 WRIST_EPS = 1e-7  # |sin θ5| below this: wrist singularity, θ6 undetermined (θ6's error ≈ 1e-16 / |sin θ5|)
-REACH_TOLERANCE = 1e-9  # m: the shoulder's ρ ≥ d4 and the elbow's reach hold within this: rounding, not reach
+REACH_TOLERANCE = 1e-12  # m: the shoulder's ρ ≥ d4 and the elbow's reach hold within this: rounding, not reach
 
 
 def dh_transform(i: int, theta: float) -> np.ndarray:
