@@ -15,6 +15,7 @@ Units: metres, radians, seconds. Task spaces:
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple, Protocol
 
@@ -269,6 +270,93 @@ def search_interval(feasible, near: float, low: float, high: float, step: float 
     return Interval(end(-1.0, low), end(1.0, high))
 
 
+SCAN_STEP = 1e-3  # rad or m: the dense scan of scanned_pieces (the strided search took 0.05)
+SUSPECT_POINTS = 64  # a suspect stride is scanned again at this many interior points
+JUMP_FACTOR, JUMP_FLOOR = 4.0, 1e-3  # a stride whose joint step exceeds 4 × its neighbours' (and 1 mrad) is suspect
+
+
+def _ends(feasible, inside: float, outside: float, tol: float = SEARCH_TOL) -> float:
+    """Bisection from a feasible ``inside`` towards an infeasible ``outside`` to ``tol``: the last feasible value."""
+    while abs(outside - inside) > tol:
+        middle = 0.5 * (inside + outside)
+        inside, outside = (middle, outside) if feasible(middle) else (inside, middle)
+    return inside
+
+
+def _suspect_strides(q: np.ndarray, ok: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Strides i → i+1 (both feasible) that may hide a gap: a joint's cubic Hermite interpolant (slopes by
+    central differences of the scan) leaves its limits between them (a joint dipping past a limit and back), or
+    the joint step is ``JUMP_FACTOR`` times its neighbours' (a fold of the IK: a thin reach gap, a 2π jump)."""
+    step = np.remainder(np.diff(q, axis=0) + np.pi, 2 * np.pi) - np.pi  # equivalent angles: no false 2π jump
+    both = ok[:-1] & ok[1:]
+    size = np.max(np.abs(np.nan_to_num(step)), axis=1)
+    before = np.concatenate([[np.inf], size[:-1]])
+    after = np.concatenate([size[1:], [np.inf]])
+    neighbour = np.minimum(np.where(np.isfinite(before), before, after), np.where(np.isfinite(after), after, before))
+    jump = size > np.maximum(JUMP_FACTOR * np.where(np.isfinite(neighbour), neighbour, 0.0), JUMP_FLOOR)
+    slope = np.zeros_like(q)  # per unit stride
+    slope[1:-1] = 0.5 * (step[:-1] + step[1:])
+    slope[0], slope[-1] = step[0], step[-1]
+    slope = np.nan_to_num(slope)
+    a, b, ma, mb = q[:-1], q[:-1] + step, slope[:-1], slope[1:]
+    dips = np.zeros(len(step), bool)
+    for t in np.linspace(0.0, 1.0, 9)[1:-1]:  # the Hermite basis at interior points of each stride
+        h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
+        value = h00 * a + h10 * ma + h01 * b + h11 * mb
+        # a revolute joint compared modulo 2π is not needed: the scan's own values are within the limits
+        dips |= np.any((value < lower) | (value > upper), axis=1)
+    return np.flatnonzero(both & (jump | np.nan_to_num(dips).astype(bool)))
+
+
+def scanned_pieces(configurations_many, feasible_one, branches, low: float, high: float, lower: np.ndarray,
+                   upper: np.ndarray) -> list[Interval]:
+    """The feasible pieces of θs over [low, high] (the union over ``branches``), by a dense scan: every
+    ``SCAN_STEP`` at once (``configurations_many(thetas, branch)`` → rows, NaN where infeasible;
+    ``feasible_one(theta, branch)`` the scalar test the ends are bisected with); each stride
+    that may hide a gap (:func:`_suspect_strides`: a joint's Hermite interpolant past a limit, or a joint step
+    far above its neighbours') scanned again at ``SUSPECT_POINTS`` interior points; every piece's ends found by
+    bisection to ``SEARCH_TOL``. It resolves every piece and gap wider than the stride, and the narrower ones
+    where a suspect stride shows them (to stride / 64)."""
+    count = max(2, int(math.ceil((high - low) / SCAN_STEP)) + 1)
+    grid = np.linspace(low, high, count)
+    pieces: list[Interval] = []
+    for branch in branches:
+        q = configurations_many(grid, branch)
+        ok = np.isfinite(q[:, 0])
+        thetas, feasible = [grid], [ok]
+        suspects = _suspect_strides(q, ok, lower, upper)
+        if len(suspects):
+            fractions = np.arange(1, SUSPECT_POINTS + 1) / (SUSPECT_POINTS + 1)
+            inner = (grid[suspects][:, None] + (grid[suspects + 1] - grid[suspects])[:, None] * fractions).ravel()
+            thetas.append(inner)
+            feasible.append(np.isfinite(configurations_many(inner, branch)[:, 0]))
+        theta = np.concatenate(thetas)
+        order = np.argsort(theta, kind="stable")
+        theta, flag = theta[order], np.concatenate(feasible)[order]
+
+        def one(x: float, b=branch) -> bool:
+            return bool(feasible_one(x, b))
+
+        edges = np.flatnonzero(np.diff(flag.astype(int)))
+        starts = [0] if flag[0] else []
+        starts += [int(e) + 1 for e in edges if not flag[e]]
+        for first in starts:
+            last = first
+            while last + 1 < len(flag) and flag[last + 1]:
+                last += 1
+            lo = float(theta[first]) if first == 0 else _ends(one, float(theta[first]), float(theta[first - 1]))
+            hi = float(theta[last]) if last == len(flag) - 1 else _ends(one, float(theta[last]), float(theta[last + 1]))
+            pieces.append(Interval(lo, hi))
+    pieces.sort()
+    merged: list[Interval] = []
+    for piece in pieces:  # the union over branches
+        if merged and piece.low <= merged[-1].high:
+            merged[-1] = Interval(merged[-1].low, max(merged[-1].high, piece.high))
+        else:
+            merged.append(piece)
+    return merged
+
+
 def jacobian_tangent(model: pin.Model, data: pin.Data, frame_id: int, q: np.ndarray, index: int,
                      rows: slice = slice(0, 6), cond_max: float = 1e10) -> np.ndarray | None:
     """``T = dq/dθs`` along a 1-D self-motion manifold at q, θs = ``q[index]``: J's null vector scaled to
@@ -307,14 +395,23 @@ class SearchedPoseManifold:
 
     def feasible_interval(self, target: pin.SE3, near: float | None = None,
                           branch: int | None = None) -> Interval | None:
-        """The piece of θs around ``near`` (default: mid-range) where ``branch`` (None: any) has a solution."""
+        """The piece of θs around ``near`` (default: mid-range) where ``branch`` (None: any) has a solution: the
+        piece containing ``near``, else the nearest, from :func:`scanned_pieces` where the subclass vectorises
+        ``configurations``, else by :func:`search_interval`."""
         branches = self.branches if branch is None else (branch,)
         s = self.self_motion[0]
+        start = 0.5 * (self.lower[s] + self.upper[s]) if near is None else near
+        if getattr(self, "configurations", None) is not None:
+            pieces = scanned_pieces(lambda thetas, b: self.configurations(target, thetas, b),
+                                    lambda x, b: self.configuration(target, np.array([x]), b).feasible, branches,
+                                    float(self.lower[s]), float(self.upper[s]), self.lower, self.upper)
+            if not pieces:
+                return None
+            return min(pieces, key=lambda p: 0.0 if p.contains(start) else min(abs(start - p.low), abs(start - p.high)))
 
         def feasible(theta: float) -> bool:
             return any(self.configuration(target, np.array([theta]), b).feasible for b in branches)
 
-        start = 0.5 * (self.lower[s] + self.upper[s]) if near is None else near
         return search_interval(feasible, start, float(self.lower[s]), float(self.upper[s]))
 
     def branch_of(self, q: np.ndarray) -> int:

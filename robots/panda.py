@@ -23,9 +23,10 @@ FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 class PandaPoseManifold(SearchedPoseManifold):
     """``q = G(T, q7, branch)`` for the Panda's ``pose`` task: the analytic IK of ``panda_ik``.
 
-    The feasible q7 set of a pose on a branch is found by :func:`search_interval` (strides of
-    0.05 rad, bisection to 1e-10 rad): the pieces of q7 where the branch's solution exists within the
-    joint limits. The tangent comes from the Jacobian's null space (``jacobian_tangent``)."""
+    The feasible q7 set of a pose on a branch is found by :func:`scanned_pieces` (a scan every 1 mrad
+    through :meth:`configurations`, suspect strides scanned again, ends bisected to 1e-10 rad): the pieces of
+    q7 where the branch's solution exists within the joint limits. The tangent comes from the Jacobian's null
+    space (``jacobian_tangent``)."""
 
     self_motion = (6,)
     branches = BRANCHES

@@ -46,8 +46,8 @@ class RailPoseManifold(SearchedPoseManifold):
     """``q = G(T, x_rail, branch)``: the rail at ``x_rail``, the arm by the UR5's closed-form IK on
     ``branch`` (0…7). Each arm angle is taken as the ``θ + 2πk`` nearest to ``near``'s (the previous
     configuration; without it, the one in [−π, π]), moved by 2π into the joint limits if outside. The
-    feasible rail set of a pose on a branch is found by :func:`search_interval` (strides of 0.05 m,
-    bisection to 1e-10 m)."""
+    feasible rail set of a pose on a branch is found by :func:`scanned_pieces` (a scan every 1 mm, suspect
+    strides scanned again, ends bisected to 1e-10 m)."""
 
     self_motion = (0,)
     branches = SOLUTIONS

@@ -301,3 +301,31 @@ def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
     assert len(rows) == 3 and all(row.endswith("| holds |") for row in rows)
     for scene in ("panda-pose", "panda-shelf", "ur5-rail-window"):
         assert (tmp_path / "out" / "figures" / f"three_views_{scene}.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5-rail"])
+def test_the_feasible_interval_finds_every_piece_a_fine_scan_finds(name):
+    """Over random poses, on q's branch: every feasible piece of θs that an independent scan every 5e-5 finds
+    (and at least 2e-3 wide) is returned, ends to 1e-4, by ``feasible_interval`` asked at its midpoint; pieces
+    narrower than the old 0.05 stride are among them (the strided search returned 26 of 349 Panda pieces and 7 of
+    199 UR5 pieces wrong, spanning gaps or missing thin pieces)."""
+    robot = load_robot(name)
+    manifold = robot.manifolds["pose"]
+    s = manifold.self_motion[0]
+    fine = np.linspace(robot.q_lower[s], robot.q_upper[s], int((robot.q_upper[s] - robot.q_lower[s]) / 5e-5) + 1)
+    rng = np.random.default_rng(21)
+    checked, thin = 0, 0
+    for q in rng.uniform(robot.q_lower, robot.q_upper, size=(40, robot.nq)):
+        pose, branch = robot.frame_placement(q), manifold.branch_of(q)
+        ok = np.isfinite(manifold.configurations(pose, fine, branch)[:, 0])  # the scalar form agrees (tested above)
+        edges = np.flatnonzero(np.diff(ok.astype(int)))
+        bounds = np.concatenate([[0], edges + 1, [len(ok)]])
+        for first, end in zip(bounds[:-1], bounds[1:]):
+            low, high = fine[first], fine[end - 1]
+            if not ok[first] or high - low < 2e-3:
+                continue
+            got = manifold.feasible_interval(pose, near=0.5 * (low + high), branch=branch)
+            assert got is not None and abs(got.low - low) < 1e-4 and abs(got.high - high) < 1e-4, (low, high, got)
+            checked += 1
+            thin += high - low < 0.05
+    assert checked > 40 and thin > 0
