@@ -22,6 +22,7 @@ from redbench.problem.obstacles import build_scene_geometry
 from redbench.problem.path import Path, PathSamples, Turn, chain
 from redbench.problem.scene import SceneSpec
 from redbench.robots import Robot, load_robot
+from redbench.robots.inline import RobotSourceError, inline_robot
 
 REACH_CHECK_SAMPLES = 400
 ZERO_RADIUS_M = 1e-9  # an arc this tight is a point: its per-metre figures would be rounding noise
@@ -115,9 +116,11 @@ def _fmt(values: np.ndarray, scale: float) -> str:
 def problem_from_spec(scene: SceneSpec) -> Problem:
     """The checked :class:`Problem` of a validated scene (see the module docstring for the checks)."""
     try:
-        robot = load_robot(scene.robot)
+        robot = load_robot(scene.robot) if scene.robot_source is None else inline_robot(scene.robot_source)
     except UnknownNameError as exc:
         raise SceneFileError(scene.path, "robot", str(exc)) from None
+    except RobotSourceError as exc:
+        raise SceneFileError(scene.path, f"robot.{exc.key}", exc.problem) from None
     if scene.task_space not in robot.task_spaces:
         raise SceneFileError(scene.path, "task_space",
                              f"robot {robot.name!r} supports {', '.join(robot.task_spaces)}, not {scene.task_space!r}")

@@ -2,7 +2,8 @@
 
 A scene file gives, in its own ``unit`` for lengths (angles always in rad):
 
-* ``robot``, ``task_space``, ``q0`` (numbers or strings such as ``"pi/6"``);
+* ``robot`` (a registry name, or a ``[robot]`` table naming a URDF, MJCF or example-robot-data robot inline:
+  :mod:`robot_table`), ``task_space``, ``q0`` (numbers or strings such as ``"pi/6"``);
 * ``[[obstacles]]``: ``shape`` = circle | sphere | cylinder | box | point, with
   ``centre``, ``radius``, ``length``, ``size``, ``rpy`` as the shape needs, and
   ``criterion`` (bool, default true): whether it enters ``d_min``;
@@ -112,6 +113,7 @@ class SceneSpec:
     reconstructed: bool
     content: bytes
     limits: dict = field(default_factory=dict)  # [limits]: kind -> per-joint maxima (SI), tightening the robot's
+    robot_source: Any = None  # a [robot] table: the RobotSource of a robot named inline (robots.inline)
 
     @property
     def scale(self) -> float:
@@ -184,9 +186,14 @@ def parse_scene(content: bytes, path: Path, scene_name: str | None = None) -> Sc
         raise top.fail(unknown[0], f"unknown key; valid keys: {', '.join(sorted(_TOP_KEYS))}")
     unit = top.choice("unit", tuple(UNITS))
     scale = UNITS[unit]
-    robot = top.get("robot")
-    if not isinstance(robot, str):
-        raise top.fail("robot", f"expected a robot name, got {robot!r}")
+    robot, robot_source = top.get("robot"), None
+    if isinstance(robot, dict):  # a robot from outside the suite, named inline
+        from redbench.problem.robot_table import read_robot_table
+
+        robot_source = read_robot_table(top.sub("robot"), path)
+        robot = robot_source.name
+    elif not isinstance(robot, str):
+        raise top.fail("robot", f"expected a robot name or a [robot] table, got {robot!r}")
     task_space = top.choice("task_space", ("xy", "xyz", "pose"))
     q0 = top.vector("q0", tuple(range(1, 64)))
 
@@ -273,5 +280,5 @@ def parse_scene(content: bytes, path: Path, scene_name: str | None = None) -> Sc
         robot=robot, unit=unit, task_space=task_space, q0=q0, obstacles=tuple(obstacles),
         duration=duration, parts=parts, segments=tuple(segments), criterion=criterion,
         method_defaults={k: dict(v) for k, v in methods.items()}, reconstructed=bool(reconstructed), limits=limits,
-        content=content,
+        content=content, robot_source=robot_source,
     )

@@ -1,0 +1,168 @@
+"""Robots a scene names inline, from outside the suite: a URDF or MJCF file (Pinocchio reads both) or an
+example-robot-data name, with the scene's task frame, locked joints and self-motion joints.
+
+Collision geometry: every collision mesh of the model becomes one capsule fitted to its vertices
+(:func:`capsule_fit.fit_capsule`: the principal axis, the least-volume capsule along it holding every vertex,
+plus ``capsule_margin``, 2 mm unless the scene says); a primitive shape (box, sphere, cylinder, capsule) is kept
+as the model gives it. Joints named in ``locked`` are fixed at their values (``pinocchio.buildReducedModel``).
+The robot has no analytic manifold: the stepwise method uses its numeric one on the scene's self-motion joints.
+Its velocity limits are the model's; no published limits are known for it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from redbench.robots.base import Robot, segment_capsule
+from redbench.robots.capsule_fit import fit_capsule
+
+DEFAULT_CAPSULE_MARGIN_M = 0.002
+
+
+@dataclass(frozen=True)
+class RobotSource:
+    """Where an inline robot comes from and how a scene uses it (SI units).
+
+    Attributes:
+        name: the robot's name in results.
+        erd, urdf, mjcf: exactly one: an example-robot-data name, or a URDF or MJCF file.
+        task_frame: the frame whose origin (or pose) is the task.
+        task_spaces: the task spaces it supports.
+        self_motion: per task space, the joint names of the self-motion variable.
+        locked: joint name → the value (rad or m) it is fixed at.
+        capsule_margin: added to every fitted capsule's radius (m).
+        package_dirs: where a URDF's ``package://`` meshes are found.
+    """
+
+    name: str
+    task_frame: str
+    task_spaces: tuple[str, ...]
+    self_motion: dict[str, tuple[str, ...]]
+    erd: str | None = None
+    urdf: Path | None = None
+    mjcf: Path | None = None
+    locked: dict[str, float] = field(default_factory=dict)
+    capsule_margin: float = DEFAULT_CAPSULE_MARGIN_M
+    package_dirs: tuple[Path, ...] = ()
+
+
+def _load(source: RobotSource) -> tuple[pin.Model, pin.GeometryModel, str]:
+    """The full model, its collision geometry and the file it came from."""
+    if source.erd is not None:
+        import example_robot_data
+
+        loaded = example_robot_data.load(source.erd)
+        return loaded.model, loaded.collision_model, str(loaded.urdf)
+    if source.urdf is not None:
+        path = str(source.urdf)
+        model = pin.buildModelFromUrdf(path)
+        dirs = [str(d) for d in source.package_dirs] or [str(Path(path).parent)]
+        return model, pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION, package_dirs=dirs), path
+    path = str(source.mjcf)
+    model = pin.buildModelFromMJCF(path)
+    return model, pin.buildGeomFromMJCF(model, path, pin.GeometryType.COLLISION), path
+
+
+def _capsules(model: pin.Model, geometry: pin.GeometryModel, margin: float) -> pin.GeometryModel:
+    """Every mesh of ``geometry`` as its fitted capsule on the same joint; primitive shapes kept."""
+    out = pin.GeometryModel()
+    for g in geometry.geometryObjects:
+        if hasattr(g.geometry, "vertices"):  # a mesh (coal BVHModel)
+            vertices = np.array(g.geometry.vertices())
+            if len(vertices) < 2:
+                continue
+            in_joint = (g.placement.rotation @ vertices.T).T + g.placement.translation
+            capsule = fit_capsule(in_joint, margin)
+            out.addGeometryObject(segment_capsule(g.name, model, model.names[g.parentJoint], capsule.start,
+                                                  capsule.end, capsule.radius))
+        else:
+            out.addGeometryObject(g.copy())
+    return out
+
+
+def build_inline(source: RobotSource) -> Robot:
+    """The :class:`Robot` of ``source`` (module docstring)."""
+    model, geometry, path = _load(source)
+    if source.locked:
+        q_ref = pin.neutral(model)
+        ids = []
+        for name, value in source.locked.items():
+            joint = model.getJointId(name)
+            ids.append(joint)
+            q_ref[model.idx_qs[joint]] = value
+        model, geometry = pin.buildReducedModel(model, geometry, ids, q_ref)
+    geometry = _capsules(model, geometry, source.capsule_margin)
+    joints = [model.names[j] for j in range(1, model.njoints)]
+    return Robot(name=source.name, model=model, collision_model=geometry, task_frame=source.task_frame,
+                 task_spaces=source.task_spaces, self_motion_joints=dict(source.self_motion), manifolds={},
+                 planar=False, draw_frames=(*joints, source.task_frame), urdf_path=path)
+
+
+class RobotSourceError(Exception):
+    """A robot source that cannot be built: ``key`` (of the scene's ``[robot]`` table) and what is wrong."""
+
+    def __init__(self, key: str, problem: str):
+        super().__init__(f"{key}: {problem}")
+        self.key, self.problem = key, problem
+
+
+def checked_inline(source: RobotSource) -> Robot:
+    """:func:`build_inline` with the source checked against the model: the example-robot-data name, the task
+    frame, the locked and self-motion joints (each self-motion set of ``nq − task dimension`` joints). Raises
+    :class:`RobotSourceError` naming the key and the valid options."""
+    if source.erd is not None:
+        from example_robot_data.robots_loader import ROBOTS
+
+        if source.erd not in ROBOTS:
+            raise RobotSourceError("erd", f"unknown example-robot-data robot {source.erd!r}; known: "
+                                          f"{', '.join(sorted(ROBOTS))}")
+    try:
+        full, _, _ = _load(source)
+    except (RuntimeError, ValueError, OSError) as exc:  # Pinocchio's parsers raise RuntimeError or ValueError
+        raise RobotSourceError("urdf" if source.urdf else "mjcf" if source.mjcf else "erd",
+                               f"cannot be read: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                               ) from None
+    names = [full.names[j] for j in range(1, full.njoints)]
+    for name in source.locked:
+        if name not in names:
+            raise RobotSourceError(f"locked.{name}", f"unknown joint; joints: {', '.join(names)}")
+    robot = build_inline(source)
+    if not robot.model.existFrame(source.task_frame):
+        frames = [f.name for f in robot.model.frames if f.name != "universe"]
+        raise RobotSourceError("task_frame", f"unknown frame {source.task_frame!r}; frames: {', '.join(frames)}")
+    free = list(robot.joint_names)
+    for space in source.task_spaces:
+        wanted = robot.nq - {"xy": 2, "xyz": 3, "pose": 6}[space]
+        joints = source.self_motion.get(space)
+        if wanted > 0 and joints is None:
+            raise RobotSourceError(f"self_motion.{space}", f"missing: {wanted} of the joints {', '.join(free)}")
+        for name in joints or ():
+            if name not in free:
+                raise RobotSourceError(f"self_motion.{space}", f"unknown joint {name!r}; joints: {', '.join(free)}")
+        if joints is not None and len(joints) != wanted:
+            raise RobotSourceError(f"self_motion.{space}", f"{len(joints)} joints given; a {space} task leaves "
+                                                           f"{wanted} of the robot's {robot.nq} free")
+    return robot
+
+
+_BUILT: dict[tuple, Robot] = {}
+
+
+def inline_robot(source: RobotSource) -> Robot:
+    """:func:`checked_inline`, built once per process per source and file content (a private copy each call,
+    as ``load_robot`` gives), with no published limits (the model's own velocity limits hold)."""
+    import hashlib
+
+    from redbench.robots.limits import JointLimits
+
+    files = [p for p in (source.urdf, source.mjcf) if p is not None]
+    key = (repr(source), *(hashlib.sha256(Path(p).read_bytes()).hexdigest() for p in files if Path(p).is_file()))
+    if key not in _BUILT:
+        robot = checked_inline(source)
+        robot.limits = JointLimits(source.name, source="a robot named inline: no published limits known")
+        _BUILT[key] = robot
+    return _BUILT[key].private_copy()
