@@ -62,6 +62,13 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 def _cmd_list(args: argparse.Namespace) -> int:
     if args.what == "scenes":
         return _cmd_scenes(args)
+    if args.what == "robots":
+        from redbench.robots.registry import ROBOT_NAMES, plugin_robots
+
+        plugins = plugin_robots()
+        for name in sorted({*ROBOT_NAMES, *plugins}):
+            print(f"{name:<22} {'built-in' if name in ROBOT_NAMES else f'robot plugin ({plugins[name]})'}")
+        return 0
     if args.what == "families":
         from redbench.problem.families import family_names, load_family, resolve_family_path
 
@@ -187,6 +194,20 @@ def _cmd_best(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_check_robot(args: argparse.Namespace) -> int:
+    """The robot conformance check (``redbench.robots.conformance``): one line per problem, exit 1 if any."""
+    from redbench.robots import load_robot
+    from redbench.robots.conformance import check_robot
+
+    problems = check_robot(load_robot(args.name), samples=args.samples)
+    for problem in problems:
+        print(f"{args.name}: {problem}")
+    print(f"{args.name}: " + (f"{len(problems)} problem(s)" if problems else
+                              f"conforms (structure, task, collision geometry, FK, manifold round trip over "
+                              f"{args.samples} configurations)"))
+    return 1 if problems else 0
+
+
 def _cmd_explore(args: argparse.Namespace) -> int:
     from redbench.reporting.explorer.site import build_site
 
@@ -248,9 +269,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("scenes", help="list the scenes").set_defaults(func=_cmd_scenes)
     lister = sub.add_parser("list", help="list methods (with parameters) or scenes")
-    lister.add_argument("what", choices=("methods", "scenes", "matrices", "families"))
+    lister.add_argument("what", choices=("methods", "scenes", "matrices", "families", "robots"))
     lister.add_argument("--plugin", action="append", metavar="FILE.py", help="also load methods from this file")
     lister.set_defaults(func=_cmd_list)
+    check = sub.add_parser("check-robot", help="the robot conformance check (a built-in or a robot plugin)")
+    check.add_argument("name", help="robot name (redbench list robots)")
+    check.add_argument("--samples", type=positive_int, default=200, metavar="N",
+                       help="random configurations for FK and the manifold round trip (default 200)")
+    check.set_defaults(func=_cmd_check_robot)
     show = sub.add_parser("show", help="describe a scene (robot, q0, obstacles, path, d_min)")
     show.add_argument("scene", help="scene name, path to a scene TOML file, or FAMILY#i (instance i of a family)")
     show.add_argument("--plot", metavar="FILE.png", help="draw the robot at q0, the obstacles and the path")

@@ -135,6 +135,7 @@ class Robot:
     draw_frames: tuple[str, ...] = ()
     urdf_path: str = ""
     limits: object = None  # JointLimits (robots/limits.py): published velocity, acceleration, jerk maxima
+    origin: str = ""  # a robot plugin's distribution, version and code digest (keys its cells); "" for the suite's
 
     def __post_init__(self) -> None:
         self.task_frame_id = self.model.getFrameId(self.task_frame)

@@ -1,19 +1,33 @@
-"""Registry of built-in robots: ``load_robot(name)``. Each is built once per process and handed
-out as a private copy, so no holder can change another's robot."""
+"""Name → robot: the built-in robots, and robot plugins (entry-point group ``redbench.robots``).
+
+A robot plugin is a distribution whose entry point in the group ``redbench.robots`` names a callable that takes
+no argument and returns a :class:`~redbench.robots.base.Robot`, e.g. in its ``pyproject.toml``::
+
+    [project.entry-points."redbench.robots"]
+    my-arm = "my_package.arm:build"
+
+A plugin never replaces a built-in (its name is refused). Check a plugin robot with
+:func:`redbench.robots.conformance.check_robot` (``redbench check-robot NAME``) before trusting its results.
+
+May import: the rest of ``redbench.robots``, ``redbench.errors``.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from functools import cache
+from importlib.metadata import entry_points
+from pathlib import Path
 
-from redbench.errors import UnknownNameError
+from redbench.errors import RedbenchError, UnknownNameError
 from redbench.robots.base import Robot
-from redbench.robots.limits import robot_limits
+from redbench.robots.limits import JointLimits, robot_limits
 from redbench.robots.panda import build as build_panda
 from redbench.robots.planar3r import build as build_planar3r
 from redbench.robots.ur5_rail import build as build_ur5_rail
 from redbench.robots.window import build as build_window
 
+GROUP = "redbench.robots"
 _BUILDERS: dict[str, Callable[[], Robot]] = {
     "planar3r": build_planar3r,
     "window-manipulator": build_window,
@@ -23,18 +37,67 @@ _BUILDERS: dict[str, Callable[[], Robot]] = {
 ROBOT_NAMES = tuple(sorted(_BUILDERS))
 
 
+def plugin_robots() -> dict[str, str]:
+    """Robot plugins installed here: name → its entry point's value (``module:callable``); a name a built-in
+    holds is left out."""
+    return {ep.name: ep.value for ep in entry_points(group=GROUP) if ep.name not in _BUILDERS}
+
+
+def robot_names() -> tuple[str, ...]:
+    """Every robot name a scene may give: the built-ins and the installed plugins."""
+    return tuple(sorted({*_BUILDERS, *plugin_robots()}))
+
+
+def plugin_origin(name: str) -> str:
+    """A robot plugin's distribution, version and the sha256 of its Python files (the distribution's recorded
+    files, else the entry point's module): a new version or an edited manifold gives its cells new keys."""
+    import hashlib
+    import importlib.util
+
+    ep = next(ep for ep in entry_points(group=GROUP) if ep.name == name)
+    dist = getattr(ep, "dist", None)
+    files = [Path(str(dist.locate_file(f))) for f in (dist.files or []) if str(f).endswith(".py")] if dist else []
+    if not files:
+        spec = importlib.util.find_spec(ep.module)
+        files = [Path(spec.origin)] if spec is not None and spec.origin else []
+    digest = hashlib.sha256()
+    for path in sorted(files):
+        if path.is_file():
+            digest.update(hashlib.sha256(path.read_bytes()).digest())
+    label = f"{dist.metadata['Name']} {dist.version}" if dist is not None else ep.value
+    return f"{label} (entry point {ep.value}) sha256:{digest.hexdigest()[:16]}"
+
+
+def _plugin_builder(name: str) -> Callable[[], Robot]:
+    for ep in entry_points(group=GROUP):
+        if ep.name == name:
+            return ep.load()
+    raise UnknownNameError("robot", name, robot_names())
+
+
 @cache
 def _cached(name: str) -> Robot:
-    robot = _BUILDERS[name]()
-    robot.limits = robot_limits(name, robot.nq)
+    if name in _BUILDERS:
+        robot = _BUILDERS[name]()
+        robot.limits = robot_limits(name, robot.nq)
+        return robot
+    robot = _plugin_builder(name)()
+    if isinstance(robot, Robot):
+        robot.origin = plugin_origin(name)
+    if not isinstance(robot, Robot):
+        raise RedbenchError(f"robot plugin {name!r} ({plugin_robots()[name]}) returned a {type(robot).__name__}, "
+                            "not a redbench.robots.Robot")
+    if robot.limits is None:
+        robot.limits = JointLimits(name, source=f"robot plugin {plugin_robots()[name]}: no published limits given")
     return robot
 
 
 def load_robot(name: str) -> Robot:
-    """The robot registered as ``name``; an unknown name lists the known ones.
+    """The robot registered as ``name`` (a built-in, or a robot plugin's entry point); an unknown name lists the
+    known ones.
 
     Each call returns a private copy of the robot built once per process (``Robot.private_copy``).
     """
-    if name not in _BUILDERS:
-        raise UnknownNameError("robot", name, ROBOT_NAMES)
+    if name not in _BUILDERS and name not in plugin_robots():
+        raise UnknownNameError("robot", name, robot_names())
     return _cached(name).private_copy()
