@@ -148,6 +148,26 @@ def _add_kinematic_urdf(plant, robot) -> None:
     (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
     if not re.search(r'<link\s+name="world"\s*/?>', text):  # a URDF with a world link is attached by its joints
         plant.WeldFrames(plant.world_frame(), plant.get_body(plant.GetBodyIndices(instance)[0]).body_frame())
+    _add_task_frame(plant, robot)
+
+
+def _add_task_frame(plant, robot) -> None:
+    """The robot's task frame as a Drake ``FixedOffsetFrame`` where the URDF has no link of that name (a frame
+    the robot's Pinocchio model adds, such as the iiwa's flange): on the Pinocchio frame's parent link, at the
+    same placement."""
+    from pydrake.math import RigidTransform, RotationMatrix
+    from pydrake.multibody.tree import FixedOffsetFrame
+
+    if plant.HasFrameNamed(robot.task_frame):
+        return
+    frame = robot.model.frames[robot.task_frame_id]
+    placement, parent = frame.placement, robot.model.frames[frame.parentFrame]
+    while not plant.HasFrameNamed(parent.name):  # up the chain of Pinocchio frames to one the URDF has
+        if parent.name == "universe":
+            raise MethodFailure(f"task frame {robot.task_frame!r}: no parent frame in the URDF")
+        placement, parent = parent.placement * placement, robot.model.frames[parent.parentFrame]
+    plant.AddFrame(FixedOffsetFrame(robot.task_frame, plant.GetFrameByName(parent.name),
+                                    RigidTransform(RotationMatrix(placement.rotation), placement.translation)))
 
 
 def _position_index(plant, robot) -> list[int]:

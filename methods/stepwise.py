@@ -23,6 +23,7 @@ import numpy as np
 
 from redbench import Method, MethodFailure, Param, criterion_gradient
 from redbench.methods.manifold_numeric import NumericManifold
+from redbench.robots.base import self_motion_bounds, self_motion_coordinate, self_motion_dimension
 
 INTERVAL_MARGIN = 1e-12
 MAX_HALVINGS = 30
@@ -93,18 +94,26 @@ class StepwiseSelfMotion(Method):
         self.analytic = analytic if self.p["manifold"] != "numeric" else None
         self.numeric = None if self.analytic else NumericManifold(problem)
         self.branch = self.analytic.branch_of(q0) if self.analytic else None
+        # θs: the analytic manifold's coordinate (a joint's value, or the iiwa's arm angle), else the joints self.s
+        self.r = self_motion_dimension(self.analytic) if self.analytic is not None else len(self.s)
+        if self.r == 1:
+            self.bounds = (self_motion_bounds(self.analytic, self.robot.q_lower, self.robot.q_upper)
+                           if self.analytic is not None
+                           else (float(self.robot.q_lower[self.s[0]]), float(self.robot.q_upper[self.s[0]])))
+        self.theta = (self_motion_coordinate(self.analytic, q0) if self.analytic is not None
+                      else np.asarray(q0, float)[self.s])
         if self.analytic is not None:
-            start = self.analytic.configuration(problem.target(problem.path.start), np.asarray(q0)[self.s],
+            start = self.analytic.configuration(problem.target(problem.path.start), self.theta,
                                                 self.branch, near=np.asarray(q0)).q
             if start is None or np.max(np.abs(start - q0)) > ON_MANIFOLD_TOL:
                 raise MethodFailure(f"q0 is not on robot {self.robot.name!r}'s analytic manifold (no branch reproduces "
                                     "it); use manifold = \"numeric\"")
         self.search_interval = bool(getattr(self.analytic, "interval_by_search", False))
         self.segment_feasible = getattr(self.analytic, "segment_feasible", None)
-        self.closed_interval = self.analytic is not None and len(self.s) == 1 and not self.search_interval
-        self.closed_form_tangent = getattr(self.analytic, "tangent", None) if len(self.s) == 1 else None
+        self.closed_interval = self.analytic is not None and self.r == 1 and not self.search_interval
+        self.closed_form_tangent = getattr(self.analytic, "tangent", None) if self.r == 1 else None
         rule = self.p["rule"]
-        self.rule = ("eq2" if len(self.s) == 1 else "eq3") if rule == "auto" else rule
+        self.rule = ("eq2" if self.r == 1 else "eq3") if rule == "auto" else rule
         self.k = self.p["k"]
         self.q = np.array(q0, dtype=float)
 
@@ -131,15 +140,15 @@ class StepwiseSelfMotion(Method):
                               or (self.segment_feasible is not None
                                   and self.segment_feasible(target, float(fallback[0]), float(theta[0])))):
             return theta, q
-        if len(self.s) == 1 and (self.search_interval or self.analytic is None):
-            low, high = float(self.robot.q_lower[self.s[0]]), float(self.robot.q_upper[self.s[0]])
+        if self.r == 1 and (self.search_interval or self.analytic is None):
+            low, high = self.bounds
             found = nearest_feasible(lambda x: self._on_manifold(target, np.array([x])) is not None,
                                      float(theta[0]), float(fallback[0]), low, high)
             if found is None:
                 raise MethodFailure("target out of reach: no feasible configuration on the self-motion manifold")
             theta = np.array([found])
             return theta, self._on_manifold(target, theta)
-        if self.analytic is not None and len(self.s) == 1:
+        if self.analytic is not None and self.r == 1:
             interval = self.analytic.feasible_interval(target, near=float(fallback[0]), branch=self.branch)
             if interval is None:
                 raise MethodFailure("target out of reach: the self-motion manifold is empty")
@@ -182,22 +191,23 @@ class StepwiseSelfMotion(Method):
 
     # --- one sample -----------------------------------------------------------------------
     def step(self, target, t: float, dt: float) -> np.ndarray:
-        theta_s = self.q[self.s]
+        theta_s = self.theta
         # 1) θs locked: track the sample exactly with the other joints
         theta_s, q = self._feasible_theta(target, theta_s, theta_s)
-        self.q = q
+        self.q, self.theta = q, theta_s
         # 2) self-motion: move θs along the manifold to lower H_v
         h, grad_h = criterion_gradient(self.problem, self.evaluator, q)
         if h > 0.0:
             if self.closed_form_tangent is not None:  # r = 1: Eq. 2's dH/|dH| is Eq. 3's sign
                 dh = self._closed_form_derivative(q, grad_h)
                 if dh != 0.0:
-                    _, q = self._feasible_theta(target, theta_s - self.k * h * math.copysign(1.0, dh), theta_s)
+                    self.theta, q = self._feasible_theta(target, theta_s - self.k * h * math.copysign(1.0, dh),
+                                                         theta_s)
             else:
                 dh = self.self_motion_derivative(q, grad_h)
                 norm = np.linalg.norm(dh)
                 if norm > 0.0:
                     direction = dh / norm if self.rule == "eq2" else np.sign(dh)
-                    _, q = self._feasible_theta(target, theta_s - self.k * h * direction, theta_s)
+                    self.theta, q = self._feasible_theta(target, theta_s - self.k * h * direction, theta_s)
         self.q = q
         return q.copy()

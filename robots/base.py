@@ -59,7 +59,10 @@ class Manifold(Protocol):
     """An analytic self-motion manifold of a robot for one task space.
 
     ``self_motion`` are the indices (into q) of the self-motion variable θs; the other
-    joints follow from ``configuration``. ``branches`` lists the arm-configuration signs.
+    joints follow from ``configuration``. ``branches`` lists the arm-configuration signs. A manifold whose θs
+    is not a set of joints (the iiwa's arm angle) has ``self_motion = ()`` and defines ``dimension`` (r),
+    ``coordinate(q)`` (θs of a configuration) and ``coordinate_bounds()`` (the range of θs); read them through
+    :func:`self_motion_dimension`, :func:`self_motion_coordinate` and :func:`self_motion_bounds`.
     """
 
     self_motion: tuple[int, ...]
@@ -91,6 +94,29 @@ class Manifold(Protocol):
         """Optional, for a 1-D manifold: :meth:`configuration` at many values of θs at once (the best
         achievable's grid), ``thetas`` (M,) and ``near`` (M × nq, a row per value) → an M × nq array with a
         NaN row where the point is infeasible; :func:`configurations` falls back on a loop where omitted."""
+
+
+def self_motion_dimension(manifold) -> int:
+    """The number r of self-motion coordinates θs: ``manifold.dimension`` where θs is not a set of joints (the
+    iiwa's arm angle), else the number of self-motion joints."""
+    return int(getattr(manifold, "dimension", len(manifold.self_motion)))
+
+
+def self_motion_coordinate(manifold, q: np.ndarray) -> np.ndarray:
+    """θs of configuration q (r,): ``manifold.coordinate(q)`` where the manifold defines it, else the
+    self-motion joints' values ``q[self_motion]``."""
+    coordinate = getattr(manifold, "coordinate", None)
+    return coordinate(q) if coordinate is not None else np.asarray(q, float)[list(manifold.self_motion)]
+
+
+def self_motion_bounds(manifold, lower: np.ndarray, upper: np.ndarray) -> tuple[float, float]:
+    """The range of a 1-D θs (rad or m): ``manifold.coordinate_bounds()`` where defined, else the self-motion
+    joint's limits out of ``lower``/``upper``."""
+    bounds = getattr(manifold, "coordinate_bounds", None)
+    if bounds is not None:
+        return bounds()
+    s = manifold.self_motion[0]
+    return float(lower[s]), float(upper[s])
 
 
 def configurations(manifold, target, thetas: np.ndarray, branch: int, near: np.ndarray | None = None) -> np.ndarray:
@@ -394,18 +420,28 @@ class SearchedPoseManifold:
                       near: np.ndarray | None = None) -> ManifoldPoint:
         raise NotImplementedError
 
+    def coordinate(self, q: np.ndarray) -> np.ndarray:
+        """θs of configuration q (1,): here the self-motion joint's value; a manifold whose θs is not a joint
+        (the iiwa's arm angle) overrides it."""
+        return np.asarray(q, float)[list(self.self_motion)]
+
+    def coordinate_bounds(self) -> tuple[float, float]:
+        """The range θs is searched over (rad or m): the self-motion joint's limits."""
+        s = self.self_motion[0]
+        return float(self.lower[s]), float(self.upper[s])
+
     def feasible_interval(self, target: pin.SE3, near: float | None = None,
                           branch: int | None = None) -> Interval | None:
         """The piece of θs around ``near`` (default: mid-range) where ``branch`` (None: any) has a solution: the
         piece containing ``near``, else the nearest, from :func:`scanned_pieces` where the subclass vectorises
         ``configurations``, else by :func:`search_interval`."""
         branches = self.branches if branch is None else (branch,)
-        s = self.self_motion[0]
-        start = 0.5 * (self.lower[s] + self.upper[s]) if near is None else near
+        low, high = self.coordinate_bounds()
+        start = 0.5 * (low + high) if near is None else near
         if getattr(self, "configurations", None) is not None:
             pieces = scanned_pieces(lambda thetas, b: self.configurations(target, thetas, b),
                                     lambda x, b: self.configuration(target, np.array([x]), b).feasible, branches,
-                                    float(self.lower[s]), float(self.upper[s]), self.lower, self.upper)
+                                    low, high, self.lower, self.upper)
             if not pieces:
                 return None
             return min(pieces, key=lambda p: 0.0 if p.contains(start) else min(abs(start - p.low), abs(start - p.high)))
@@ -413,17 +449,17 @@ class SearchedPoseManifold:
         def feasible(theta: float) -> bool:
             return any(self.configuration(target, np.array([theta]), b).feasible for b in branches)
 
-        return search_interval(feasible, start, float(self.lower[s]), float(self.upper[s]))
+        return search_interval(feasible, start, low, high)
 
     def branch_of(self, q: np.ndarray) -> int:
         """The branch whose solution at q's own pose and θs is nearest to q (it reproduces q to rounding
         where q is covered)."""
         pin.framesForwardKinematics(self.model, self.data, q)
         pose = self.data.oMf[self.frame_id]
-        s = self.self_motion[0]
+        theta = self.coordinate(q)
         distances = []
         for b in self.branches:
-            solution = self.configuration(pose, q[s:s + 1], b, near=q).q
+            solution = self.configuration(pose, theta, b, near=q).q
             distances.append(np.inf if solution is None else float(np.max(np.abs(solution - q))))
         return self.branches[int(np.argmin(distances))]
 

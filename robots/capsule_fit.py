@@ -15,6 +15,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
+
+from redbench.robots.base import segment_capsule
 
 
 class Capsule(NamedTuple):
@@ -56,3 +59,22 @@ def fit_capsule(vertices: np.ndarray, margin: float = 0.0) -> Capsule:
     a, b = _segment(t, rho, r)
     origin = centre + box_centre
     return Capsule(origin + a * axis, origin + b * axis, r + margin)
+
+
+def capsules_from_meshes(model: pin.Model, geometry: pin.GeometryModel, margin: float) -> pin.GeometryModel:
+    """Every mesh of ``geometry`` (a coal BVH model) as its :func:`fit_capsule` (vertices in the parent joint's
+    frame, radius grown by ``margin``, m) on the same joint; primitive shapes (box, sphere, cylinder, capsule)
+    kept as they are."""
+    out = pin.GeometryModel()
+    for g in geometry.geometryObjects:
+        if hasattr(g.geometry, "vertices"):
+            vertices = np.array(g.geometry.vertices())
+            if len(vertices) < 2:
+                continue
+            in_joint = (g.placement.rotation @ vertices.T).T + g.placement.translation
+            capsule = fit_capsule(in_joint, margin)
+            out.addGeometryObject(segment_capsule(g.name, model, model.names[g.parentJoint], capsule.start,
+                                                  capsule.end, capsule.radius))
+        else:
+            out.addGeometryObject(g.copy())
+    return out

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from redbench.robots.base import Robot
+from redbench.robots.base import Robot, self_motion_coordinate
 
 TASK_DIMS = {"xy": 2, "xyz": 3, "pose": 6}
 SIZE_ATTRIBUTES = ("radius", "halfLength", "halfSide")
@@ -94,14 +94,13 @@ def _fk(robot: Robot, configurations: np.ndarray) -> list[str]:
 def _round_trip(robot: Robot, configurations: np.ndarray) -> list[str]:
     out = []
     for space, manifold in robot.manifolds.items():
-        s = list(manifold.self_motion)
         back, off = 0, 0
         for q in configurations:
             placement = robot.frame_placement(q)
             target = placement if space == "pose" else placement.translation[:TASK_DIMS[space]]
             reached = False
             for branch in manifold.branches:
-                point = manifold.configuration(target, q[s], branch, near=q)
+                point = manifold.configuration(target, self_motion_coordinate(manifold, q), branch, near=q)
                 if not point.feasible:
                     continue
                 got = robot.frame_placement(point.q)

@@ -14,11 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pinocchio as pin
 
-from redbench.robots.base import Robot, segment_capsule
-from redbench.robots.capsule_fit import fit_capsule
+from redbench.robots.base import Robot
+from redbench.robots.capsule_fit import capsules_from_meshes
 
 DEFAULT_CAPSULE_MARGIN_M = 0.002
 
@@ -67,23 +66,6 @@ def _load(source: RobotSource) -> tuple[pin.Model, pin.GeometryModel, str]:
     return model, pin.buildGeomFromMJCF(model, path, pin.GeometryType.COLLISION), path
 
 
-def _capsules(model: pin.Model, geometry: pin.GeometryModel, margin: float) -> pin.GeometryModel:
-    """Every mesh of ``geometry`` as its fitted capsule on the same joint; primitive shapes kept."""
-    out = pin.GeometryModel()
-    for g in geometry.geometryObjects:
-        if hasattr(g.geometry, "vertices"):  # a mesh (coal BVHModel)
-            vertices = np.array(g.geometry.vertices())
-            if len(vertices) < 2:
-                continue
-            in_joint = (g.placement.rotation @ vertices.T).T + g.placement.translation
-            capsule = fit_capsule(in_joint, margin)
-            out.addGeometryObject(segment_capsule(g.name, model, model.names[g.parentJoint], capsule.start,
-                                                  capsule.end, capsule.radius))
-        else:
-            out.addGeometryObject(g.copy())
-    return out
-
-
 def build_inline(source: RobotSource) -> Robot:
     """The :class:`Robot` of ``source`` (module docstring)."""
     model, geometry, path = _load(source)
@@ -95,7 +77,7 @@ def build_inline(source: RobotSource) -> Robot:
             ids.append(joint)
             q_ref[model.idx_qs[joint]] = value
         model, geometry = pin.buildReducedModel(model, geometry, ids, q_ref)
-    geometry = _capsules(model, geometry, source.capsule_margin)
+    geometry = capsules_from_meshes(model, geometry, source.capsule_margin)
     joints = [model.names[j] for j in range(1, model.njoints)]
     return Robot(name=source.name, model=model, collision_model=geometry, task_frame=source.task_frame,
                  task_spaces=source.task_spaces, self_motion_joints=dict(source.self_motion), manifolds={},

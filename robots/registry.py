@@ -21,6 +21,7 @@ from pathlib import Path
 
 from redbench.errors import RedbenchError, UnknownNameError
 from redbench.robots.base import Robot
+from redbench.robots.iiwa import build as build_iiwa
 from redbench.robots.limits import JointLimits, robot_limits
 from redbench.robots.panda import build as build_panda
 from redbench.robots.planar3r import build as build_planar3r
@@ -33,6 +34,7 @@ _BUILDERS: dict[str, Callable[[], Robot]] = {
     "window-manipulator": build_window,
     "panda": build_panda,
     "ur5-rail": build_ur5_rail,
+    "iiwa": build_iiwa,
 }
 ROBOT_NAMES = tuple(sorted(_BUILDERS))
 

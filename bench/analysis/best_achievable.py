@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from redbench.robots.base import configurations
+from redbench.robots.base import configurations, self_motion_bounds, self_motion_dimension
 
 START_GRID = 100
 MAX_GRID = 3200
@@ -192,15 +192,21 @@ def _states(problem, manifold, branch: int, grid: np.ndarray):
     return Landscape(problem, manifold, branch, grid).states()
 
 
-def _landscape(problem, grid_points: int) -> tuple[Landscape, int]:
-    """A landscape of ``grid_points`` values spanning the self-motion joint's limits, and that joint's index."""
+def _joint_of(manifold) -> int | None:
+    """The index of the joint θs is, or None where θs is not a joint (the iiwa's arm angle)."""
+    return manifold.self_motion[0] if len(manifold.self_motion) == 1 else None
+
+
+def _landscape(problem, grid_points: int) -> tuple[Landscape, int | None]:
+    """A landscape of ``grid_points`` values spanning θs's range (the self-motion joint's limits, or the
+    manifold's coordinate bounds), and that joint's index (None where θs is not a joint)."""
     robot = problem.robot
     manifold = robot.manifold(problem.task_space)
-    if manifold is None or len(manifold.self_motion) != 1:
+    if manifold is None or self_motion_dimension(manifold) != 1:
         raise NotAvailable(f"{problem.name}: no 1-D analytic self-motion manifold for the {problem.task_space} task")
-    s = manifold.self_motion[0]
-    grid = np.linspace(robot.q_lower[s], robot.q_upper[s], grid_points)
-    return Landscape(problem, manifold, manifold.branch_of(problem.q0), grid), s
+    low, high = self_motion_bounds(manifold, robot.q_lower, robot.q_upper)
+    grid = np.linspace(low, high, grid_points)
+    return Landscape(problem, manifold, manifold.branch_of(problem.q0), grid), _joint_of(manifold)
 
 
 def solve(problem, objective: str, grid_points: int, landscape: Landscape | None = None) -> Optimum:
@@ -212,7 +218,7 @@ def solve(problem, objective: str, grid_points: int, landscape: Landscape | None
     if landscape is None:
         landscape, s = _landscape(problem, grid_points)
     else:
-        s = landscape.manifold.self_motion[0]
+        s = _joint_of(landscape.manifold)
     grid_points = len(landscape.grid)
     v_max, source = velocity_limits(problem)
     times = problem.samples.times
@@ -226,13 +232,11 @@ def solve(problem, objective: str, grid_points: int, landscape: Landscape | None
     backs = []
     for k in range(1, n - 1):  # states of sample k + 1 from those of sample k
         dt = times[k + 1] - times[k]
-        reach = v_max[s] * dt + 1e-12  # θs is joint s: only predecessors within v_s dt of θ can be allowed
-        low = np.searchsorted(thetas[k - 1], thetas[k] - reach, "left")
-        high = np.searchsorted(thetas[k - 1], thetas[k] + reach, "right")
+        low, high, order = _predecessor_window(thetas, q, k, s, v_max, dt)
         m = len(thetas[k])
         carried, best_prev = np.full(m, worst), np.zeros(m, dtype=int)
         for offset in range(int(np.max(high - low, initial=0))):
-            j = np.minimum(low + offset, len(thetas[k - 1]) - 1)
+            j = order[np.minimum(low + offset, len(thetas[k - 1]) - 1)]
             ok = (low + offset < high) & np.isfinite(value[j])
             ok &= np.all(np.abs(q[k] - q[k - 1][j]) <= v_max * dt + 1e-12, axis=1)
             candidate = np.where(ok, value[j], worst)
@@ -256,6 +260,31 @@ def solve(problem, objective: str, grid_points: int, landscape: Landscape | None
     return Optimum(objective, float(value[end]), grid_points, float("nan"), qs, cs, hs, v_max, source)
 
 
+def _predecessor_window(thetas, q, k: int, s: int | None, v_max: np.ndarray, dt: float):
+    """For each state of sample k + 1 the range ``[low, high)`` of sample k's states, in the order ``order``,
+    that can be allowed: those within ``v_j dt`` in one joint j, a necessary condition of the step limit. Where
+    θs is joint s, j = s and the order is the θs grid's own; else (the arm angle) the joint whose windows are the
+    narrowest, the states sorted by it (infeasible ones, NaN, last and never inside a window)."""
+    if s is not None:
+        reach = v_max[s] * dt + 1e-12
+        low = np.searchsorted(thetas[k - 1], thetas[k] - reach, "left")
+        high = np.searchsorted(thetas[k - 1], thetas[k] + reach, "right")
+        return low, high, np.arange(len(thetas[k - 1]))
+    best = None
+    for joint in range(q[k].shape[1]):
+        order = np.argsort(q[k - 1][:, joint], kind="stable")  # NaN sorts last
+        values = q[k - 1][order, joint]
+        values = values[: int(np.count_nonzero(np.isfinite(values)))]
+        reach = v_max[joint] * dt + 1e-12
+        here = np.nan_to_num(q[k][:, joint], nan=np.inf)
+        low = np.searchsorted(values, here - reach, "left")
+        high = np.searchsorted(values, here + reach, "right")
+        width = int(np.max(high - low, initial=0))
+        if best is None or width < best[0]:
+            best = (width, low, high, order)
+    return best[1], best[2], best[3]
+
+
 def grid_levels(start: int = START_GRID, largest: int = MAX_GRID) -> list[int]:
     """The grid sizes :func:`converged` tries: ``start`` and each level with the midpoints added (2M − 1),
     up to ``largest``."""
@@ -269,12 +298,14 @@ def first_grid(problem, start: int = START_GRID, largest: int = MAX_GRID) -> int
     """The first grid's size: ``start``, or more where its spacing would exceed half the self-motion joint's
     smallest per-sample step ``v_s Δt`` (at most ``largest``)."""
     manifold = problem.robot.manifold(problem.task_space)
-    if manifold is None or len(manifold.self_motion) != 1:
+    if manifold is None or self_motion_dimension(manifold) != 1:
         return start
-    s = manifold.self_motion[0]
+    s = _joint_of(manifold)
     v_max, _ = velocity_limits(problem)
-    step = float(v_max[s] * np.min(np.diff(problem.samples.times)))
-    span = float(problem.robot.q_upper[s] - problem.robot.q_lower[s])
+    # θs not a joint (the arm angle): the slowest joint's step, a heuristic (|dq/dψ| is about 1 on the iiwa)
+    step = float((v_max[s] if s is not None else np.min(v_max)) * np.min(np.diff(problem.samples.times)))
+    low, high = self_motion_bounds(manifold, problem.robot.q_lower, problem.robot.q_upper)
+    span = float(high - low)
     needed = int(np.ceil(2 * span / step)) + 1 if step > 0 else largest
     return int(min(max(start, needed), largest))
 

@@ -22,6 +22,7 @@ from redbench.problem.obstacles import build_scene_geometry
 from redbench.problem.path import Path, PathSamples, Turn, chain
 from redbench.problem.scene import SceneSpec
 from redbench.robots import Robot, load_robot
+from redbench.robots.base import self_motion_coordinate, self_motion_dimension
 from redbench.robots.inline import RobotSourceError, inline_robot
 
 REACH_CHECK_SAMPLES = 400
@@ -198,8 +199,8 @@ def _check_reach(scene: SceneSpec, robot: Robot, path: Path) -> None:
     if manifold is None:
         return
     fine = path.samples(max(REACH_CHECK_SAMPLES, scene.parts))
-    s = manifold.self_motion[0] if len(manifold.self_motion) == 1 else None
-    hint = float(scene.q0[s]) if s is not None else None
+    hint = (float(self_motion_coordinate(manifold, np.asarray(scene.q0, float))[0])
+            if self_motion_dimension(manifold) == 1 else None)
     for k, (t, point) in enumerate(zip(fine.times, fine.points)):
         if scene.task_space == "pose":
             target = pin.SE3(fine.rotations[k], point)
@@ -209,7 +210,7 @@ def _check_reach(scene: SceneSpec, robot: Robot, path: Path) -> None:
                                     for b in manifold.branches):
             continue  # reachable at the previous sample's θs: no interval needed
         interval = manifold.feasible_interval(target, near=hint)
-        if interval is not None and s is not None:
+        if interval is not None and hint is not None:
             hint = 0.5 * (interval.low + interval.high)
         if interval is None:
             raise InfeasibleProblemError(
