@@ -114,7 +114,7 @@ def _stepwise_within_the_best(problem, objectives) -> list[str]:
     ("paper-s2-lambda40", ("max_min_clearance", "least_criterion")), ("window", ("max_min_clearance",
                                                                                 "least_criterion")),
     ("panda-pose", ("max_min_clearance",)), ("ur5-rail-window", ("max_min_clearance",)),
-    ("panda-shelf", ("max_min_clearance",)),
+    ("panda-shelf", ("max_min_clearance",)), ("iiwa-pose", ("max_min_clearance",)),
 ])
 def test_no_stepwise_run_within_the_step_limits_beats_the_optimum(scene, objectives):
     assert _stepwise_within_the_best(load_problem(scene), objectives) == []
