@@ -48,6 +48,9 @@ _PUBLIC = {
     "Manifold": "redbench.robots.base",
     "ManifoldPoint": "redbench.robots.base",
     "Interval": "redbench.robots.base",
+    "self_motion_coordinate": "redbench.robots.base",
+    "self_motion_bounds": "redbench.robots.base",
+    "self_motion_dimension": "redbench.robots.base",
     "load_robot": "redbench.robots.registry",
     # finding, checking and running methods
     "discover_methods": "redbench.method.registry",

@@ -21,9 +21,16 @@ import math
 
 import numpy as np
 
-from redbench import Method, MethodFailure, Param, criterion_gradient
+from redbench import (
+    Method,
+    MethodFailure,
+    Param,
+    criterion_gradient,
+    self_motion_bounds,
+    self_motion_coordinate,
+    self_motion_dimension,
+)
 from redbench.methods.manifold_numeric import NumericManifold
-from redbench.robots.base import self_motion_bounds, self_motion_coordinate, self_motion_dimension
 
 INTERVAL_MARGIN = 1e-12
 MAX_HALVINGS = 30

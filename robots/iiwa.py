@@ -72,14 +72,15 @@ class ArmAngleManifold(SearchedPoseManifold):
     def configuration(self, target: pin.SE3, theta_s: np.ndarray, branch: int,
                       near: np.ndarray | None = None) -> ManifoldPoint:
         q = iiwa_ik(target.rotation, target.translation, float(np.atleast_1d(theta_s)[0]), branch, self.d_wf,
-                    self.lower, self.upper)
+                    self.lower, self.upper, near)
         return ManifoldPoint(q, q is not None)
 
     def configurations(self, target: pin.SE3, thetas: np.ndarray, branch: int,
                        near: np.ndarray | None = None) -> np.ndarray:
-        """:meth:`configuration` at every ψ of ``thetas`` (M,) at once: M × 7, NaN rows where infeasible
-        (every joint's range is under 2π, so ``near`` is not needed)."""
-        return iiwa_ik_many(target.rotation, target.translation, thetas, branch, self.d_wf, self.lower, self.upper)
+        """:meth:`configuration` at every ψ of ``thetas`` (M,) at once: M × 7, NaN rows where infeasible (every
+        joint's range is under 2π; ``near``, M × 7, only picks θ1 and θ5 on the shoulder and wrist singular sets)."""
+        return iiwa_ik_many(target.rotation, target.translation, thetas, branch, self.d_wf, self.lower, self.upper,
+                            near)
 
     def branch_of(self, q: np.ndarray) -> int:
         return signs_branch(float(q[1]), float(q[3]), float(q[5]))

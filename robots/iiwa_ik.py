@@ -41,6 +41,7 @@ ALPHA = (-math.pi / 2, math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, mat
 BRANCHES = tuple(range(8))
 REACH_TOLERANCE = 1e-12  # m: a triangle flat by rounding is flat, not out of reach
 LIMIT_TOLERANCE = 1e-10  # rad: a joint this far past its limit by rounding is put on it
+SINGULAR_EPS = 1e-9  # |sin θ2| or |sin θ6| below this: the shoulder or wrist singular set
 VERTICAL_EPS = 1e-9  # |u × z| below this: W straight above or below S, world x is the reference instead
 SHOULDER = np.array([0.0, 0.0, D_BS])
 
@@ -114,10 +115,13 @@ def arm_angle_gradient(elbow: np.ndarray, wrist: np.ndarray) -> np.ndarray | Non
 
 
 def iiwa_ik_many(rotation: np.ndarray, position: np.ndarray, psi: np.ndarray, branch: int, d_wf: float,
-                 lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+                 lower: np.ndarray, upper: np.ndarray, near: np.ndarray | None = None) -> np.ndarray:
     """The configurations (M × 7, rad) of task-frame pose ``(rotation, position)`` (the frame ``d_wf`` m past
     the wrist along the last axis) at every arm angle of ``psi`` (M,) on ``branch`` (module docstring); a NaN
-    row where there is no solution within the joint limits ``lower``/``upper`` (7,)."""
+    row where there is no solution within the joint limits ``lower``/``upper`` (7,). On the shoulder (wrist)
+    singular set, ``|sin θ2|`` (``|sin θ6|``) below ``SINGULAR_EPS``, only θ1 + θ3 (θ5 + θ7) is determined: θ1
+    (θ5) is taken from ``near`` (a configuration, or M × 7 rows) where given, so a configuration there is found
+    again."""
     psi = np.atleast_1d(np.asarray(psi, float))
     m = len(psi)
     out = np.full((m, 7), np.nan)
@@ -139,6 +143,9 @@ def iiwa_ik_many(rotation: np.ndarray, position: np.ndarray, psi: np.ndarray, br
     q = np.empty((m, 7))
     q[:, 1] = g_s * np.arctan2(np.hypot(a[:, 0], a[:, 1]), a[:, 2])
     q[:, 0] = np.arctan2(g_s * a[:, 1], g_s * a[:, 0])
+    near = None if near is None else np.broadcast_to(np.asarray(near, float), (m, 7))
+    if near is not None:
+        q[:, 0] = np.where(np.hypot(a[:, 0], a[:, 1]) < SINGULAR_EPS, near[:, 0], q[:, 0])
     r02 = _rz_many(q[:, 0]) @ RX[0] @ _rz_many(q[:, 1]) @ RX[1]
     f = (wrist[None, :] - elbow) / D_EW
     f2 = np.einsum("mji,mj->mi", r02, f)  # R_0^2ᵀ f
@@ -149,6 +156,8 @@ def iiwa_ik_many(rotation: np.ndarray, position: np.ndarray, psi: np.ndarray, br
     z = r47[:, :, 2]
     q[:, 5] = g_w * np.arctan2(np.hypot(z[:, 0], z[:, 1]), z[:, 2])
     q[:, 4] = np.arctan2(g_w * z[:, 1], g_w * z[:, 0])
+    if near is not None:
+        q[:, 4] = np.where(np.hypot(z[:, 0], z[:, 1]) < SINGULAR_EPS, near[:, 4], q[:, 4])
     r46 = _rz_many(q[:, 4]) @ RX[4] @ _rz_many(q[:, 5]) @ RX[5]
     r67 = np.einsum("mji,mjk->mik", r46, r47)  # R_4^6ᵀ R_4^7 = Rz(θ7)
     q[:, 6] = np.arctan2(r67[:, 1, 0], r67[:, 0, 0])
@@ -159,7 +168,7 @@ def iiwa_ik_many(rotation: np.ndarray, position: np.ndarray, psi: np.ndarray, br
 
 
 def iiwa_ik(rotation: np.ndarray, position: np.ndarray, psi: float, branch: int, d_wf: float,
-            lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+            lower: np.ndarray, upper: np.ndarray, near: np.ndarray | None = None) -> np.ndarray | None:
     """:func:`iiwa_ik_many` at one arm angle: the configuration (7,), or None."""
-    q = iiwa_ik_many(rotation, position, np.array([psi]), branch, d_wf, lower, upper)[0]
+    q = iiwa_ik_many(rotation, position, np.array([psi]), branch, d_wf, lower, upper, near)[0]
     return None if np.isnan(q[0]) else q

@@ -32,8 +32,8 @@ def test_unknown_robot_names_file_key_and_known_robots(tmp_path):
         load_problem(path)
     msg = str(err.value)
     assert str(path) in msg and "'robot'" in msg
-    assert "unknown robot 'puma'; known: panda, planar3r, ur5-rail, window-manipulator" in msg
-    with pytest.raises(UnknownNameError, match="known: panda, planar3r, ur5-rail, window-manipulator"):
+    assert "unknown robot 'puma'; known: iiwa, panda, planar3r, ur5-rail, window-manipulator" in msg
+    with pytest.raises(UnknownNameError, match="known: iiwa, panda, planar3r, ur5-rail, window-manipulator"):
         load_robot("puma")
 
 

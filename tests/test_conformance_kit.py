@@ -41,7 +41,7 @@ def test_a_step_that_never_returns_hits_the_time_limit(s1):
 def test_a_method_with_no_offence_passes_on_every_scene_it_can_run():
     done = redbench.check_method_everywhere(OFFENDERS["kit-good"])
     assert set(done) == {"paper-gpm", "paper-s1", "paper-s2", "paper-s2-lambda40", "paper-timing", "window",
-                         "panda-pose", "panda-shelf", "ur5-rail-window"}
+                         "panda-pose", "panda-shelf", "ur5-rail-window", "iiwa-pose", "iiwa-shelf"}
 
 
 def test_determinism_in_process_only_when_asked(s1):

@@ -75,6 +75,17 @@ def test_every_uniform_configuration_is_found_again_on_its_branch(iiwa):
     assert worst < 1e-12
 
 
+@pytest.mark.parametrize("joint", [1, 5])  # θ2 = 0: the shoulder singular set; θ6 = 0: the wrist's
+def test_on_the_shoulder_and_wrist_singular_sets_near_picks_the_undetermined_angle(iiwa, joint):
+    manifold = iiwa.manifold("pose")
+    for q in _uniform(iiwa, 200, seed=6):
+        q[joint] = 0.0
+        pose = iiwa.frame_placement(q)
+        point = manifold.configuration(pose, manifold.coordinate(q), manifold.branch_of(q), near=q)
+        assert point.feasible and np.max(np.abs(point.q - q)) < 1e-6
+        assert np.max(np.abs(pin.log6(pose.actInv(iiwa.frame_placement(point.q))).vector)) < 1e-11
+
+
 def test_arm_angle_zero_or_pi_is_shimizus_reference_plane_theta3_zero(iiwa):
     manifold = iiwa.manifold("pose")
     for q in _uniform(iiwa, 100, seed=2):
