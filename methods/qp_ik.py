@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from ctypes import c_int
 
 import numpy as np
 import qpsolvers
@@ -51,6 +52,22 @@ TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "raise_error": False,
 # is what the solver needs, and the warnings filled a run's progress output (one per QP)
 warnings.filterwarnings("ignore", category=SparseConversionWarning)
 DEFAULT_SOLVER = "daqp" if "daqp" in qpsolvers.available_solvers else "osqp"
+NO_LOWER = -1e30  # daqp's "no lower bound" (qpsolvers' own value)
+
+
+def daqp_solve(P, c, G, h, lb, ub, warm) -> np.ndarray | None:
+    """``min ½vᵀPv + cᵀv`` s.t. ``Gv ≤ h``, ``lb ≤ v ≤ ub`` by ``daqp.solve`` itself, with the arguments
+    qpsolvers' ``daqp_solve_problem`` builds (the bounds first, then G's rows; warm start ``primal_start``):
+    the same solution, without the ``Problem`` object, its checks and the ``Solution`` (two thirds of a solve's
+    cost on these 3–7 variable problems); None where daqp reports no solution."""
+    import daqp
+
+    rows = 0 if G is None else len(G)
+    upper = np.concatenate([ub, h]) if rows else ub
+    lower = np.concatenate([lb, np.full(rows, NO_LOWER)]) if rows else lb
+    A = G if rows else np.zeros((0, len(c)))
+    x, _, exitflag, _ = daqp.solve(P, c, A, upper, lower, np.zeros(len(upper), dtype=c_int), primal_start=warm)
+    return x if exitflag > 0 else None
 
 
 class PersistentOSQP:
@@ -174,9 +191,12 @@ class QPIK(VelocityMethod):
             if len(near):
                 G = -np.array([self.evaluator.pair_gradient(q, int(k)) for k in near])
                 h = xi * (d[near] - d_safety) / span
-            problem = qpsolvers.Problem(P, c, G, h, lb=lb, ub=ub)
-            solution = qpsolvers.solve_problem(problem, solver=p["solver"], initvals=self.warm, **self.settings)
-            v = solution.x if solution.found else None
+            if p["solver"] == "daqp":
+                v = daqp_solve(P, c, G, h, lb, ub, self.warm)
+            else:
+                problem = qpsolvers.Problem(P, c, G, h, lb=lb, ub=ub)
+                solution = qpsolvers.solve_problem(problem, solver=p["solver"], initvals=self.warm, **self.settings)
+                v = solution.x if solution.found else None
         if v is None or not np.all(np.isfinite(v)):
             raise MethodFailure(f"QP ({p['solver']}) found no solution at t = {t:.4g} s")
         self.warm = v
