@@ -9,10 +9,23 @@ pair with clearance ``d < d_i``, the damper ``(∂d/∂q) v ≥ −ξ (d − d_s
 ξ capped at ``(d_i − d_s)/dt`` so that the linearised step ``d + ḋ dt`` stays ≥ d_s;
 then ``q ← q + v dt``. ``ẋ`` comes from consecutive samples, ``e = x_k − x(q_k)``.
 
-A sample longer than the internal period ``substep`` (10 ms by default) is split into
-``n = ⌈dt/substep⌉`` equal sub-steps towards interpolated targets, each one QP: the damper is a
-linearisation, and its second-order error grows with the step (at S1's 100 ms samples one step
-per sample let the clearance fall to −0.05 mm; at 10 ms it stays above d_s).
+A sample longer than the internal period ``substep`` (10 ms by default) needs more than one linearisation:
+the damper's second-order error grows with the step (at S1's 100 ms samples one QP per sample let the
+clearance fall to −0.05 mm) and so does the task's (the tracking error is proportional to the step). Two
+rules (``substep_rule``):
+
+* ``"corrected"`` (the default), error- and distance-driven: the sample is one QP as above over the whole
+  ``dt``, then corrections at the sample while the task error exceeds ``CORRECTED_TASK_TOL`` (1e-9 m or rad)
+  or a pair within d_i is below what the sample's damper allows, at most ``CORRECTIONS`` (3): each the
+  position-level QP ``min_Δq ½‖J Δq − e‖² + ½ε‖Δq‖²`` at the configuration reached (e the task error at the
+  sample), with the sample's joint bounds on the whole displacement (``|q + Δq − q_start| ≤ v_max dt``, within
+  the position limits) and, per pair within d_i, ``d + (∂d/∂q) Δq ≥ a`` where ``a = d₀ − min(ξ dt, d_i − d_s)
+  (d₀ − d_s)/(d_i − d_s)``, d₀ the pair's clearance at the sample's start (capped at d_i): the velocity
+  damper's bound over the sample, relinearised where the step went;
+* ``"fixed"``: ``n = ⌈dt/substep⌉`` equal sub-steps towards interpolated targets, each one QP (the rule
+  before; at 10 ms the clearance stays above d_s).
+
+A sample no longer than ``substep`` is one QP under both.
 
 As a QP: ``P = JᵀJ + εI``, ``c = −Jᵀ(ẋ + K e)``, ``G = −∂d/∂q``, ``h = ξ (d − d_s)/(d_i − d_s)``,
 one row per pair within d_i (a pair beyond it has no constraint). With OSQP, set up once per run,
@@ -52,6 +65,8 @@ TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "raise_error": False,
 # is what the solver needs, and the warnings filled a run's progress output (one per QP)
 warnings.filterwarnings("ignore", category=SparseConversionWarning)
 DEFAULT_SOLVER = "daqp" if "daqp" in qpsolvers.available_solvers else "osqp"
+CORRECTIONS = 3  # the corrected rule's largest number of corrections per sample
+CORRECTED_TASK_TOL = 1e-9  # m or rad: the task error at which the corrections stop
 NO_LOWER = -1e30  # daqp's "no lower bound" (qpsolvers' own value)
 
 
@@ -130,7 +145,10 @@ class QPIK(VelocityMethod):
         Param("d_influence", float, 0.02, "m", "d_i: the damper acts below this clearance", low=0.0),
         Param("d_safety", float, 0.0002, "m", "d_s: clearance the damper keeps", low=0.0),
         Param("xi", float, 0.5, "m/s", "ξ: damper speed gain", low=0.0),
-        Param("substep", float, 0.01, "s", "internal period: a longer sample is split into sub-steps", low=1e-5),
+        Param("substep", float, 0.01, "s", "internal period: a longer sample is split (fixed) or corrected", low=1e-5),
+        Param("substep_rule", str, "corrected", "", "corrected: a sample longer than substep is one QP and up to 3 "
+              "corrections (module docstring); fixed: it is split into ⌈dt/substep⌉ sub-steps",
+              choices=("corrected", "fixed")),
         PERIOD_PARAM,
     )
 
@@ -157,12 +175,55 @@ class QPIK(VelocityMethod):
 
     def step(self, target, t: float, dt: float) -> np.ndarray:
         n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
+        if n > 1 and self.p["substep_rule"] == "corrected":
+            return self.corrected_step(target, t, dt)
         start = self.previous_target
         for j in range(1, n + 1):
             end = target if j == n else interpolate_target(self.problem, start, target, j / n)
             self.sub_step(self.previous_target, end, t - dt + j * dt / n, dt / n)
             self.previous_target = end
         return self.q.copy()
+
+    def corrected_step(self, target, t: float, dt: float) -> np.ndarray:
+        """One QP over the whole sample, then up to ``CORRECTIONS`` corrections at the sample (the module
+        docstring): updates ``self.q``."""
+        _, d_influence, d_safety = self.gains
+        span = d_influence - d_safety
+        q_start = self.q.copy()
+        entry = np.minimum(self.evaluator.raw_distances(q_start), d_influence)
+        allowed = entry - min(self.xi * dt, span) * (entry - d_safety) / span  # the sample's damper, per pair
+        self.sub_step(self.previous_target, target, t, dt)
+        self.previous_target = target
+        for _ in range(CORRECTIONS):
+            q = self.q
+            error = task_error(self.problem, q, target, self.data)
+            d = self.evaluator.raw_distances(q)
+            near = np.flatnonzero(d < d_influence)
+            if np.max(np.abs(error)) <= CORRECTED_TASK_TOL and np.all(d[near] >= allowed[near]):
+                break
+            J = self.robot.task_jacobian(q, self.task_space, self.data)
+            moved = q - q_start
+            lb = np.maximum(-self.v_max * dt - moved, self.q_lower - q)
+            ub = np.minimum(self.v_max * dt - moved, self.q_upper - q)
+            G = h = None
+            if len(near):
+                G = -np.array([self.evaluator.pair_gradient(q, int(k)) for k in near])
+                h = (d[near] - allowed[near]) / dt
+            # solved for the rate Δq/dt (rad/s), the velocity step's scale: the solvers' tolerances then mean the same
+            rate = self._solve(J.T @ J + self.damping, -J.T @ error / dt, G, h, lb / dt, ub / dt, np.zeros(len(q)))
+            if rate is None:
+                break  # no correction within the bounds: the configuration reached stands
+            self.q = self.clip(q + rate * dt)
+        return self.q.copy()
+
+    def _solve(self, P, c, G, h, lb, ub, warm) -> np.ndarray | None:
+        """The QP ``min ½xᵀPx + cᵀx`` s.t. ``Gx ≤ h`` (rows of G may be None), ``lb ≤ x ≤ ub`` with the chosen
+        solver (a dense problem; OSQP through qpsolvers here, its persistent form is the velocity step's)."""
+        if self.p["solver"] == "daqp":
+            return daqp_solve(P, c, G, h, lb, ub, warm)
+        solution = qpsolvers.solve_problem(qpsolvers.Problem(P, c, G, h, lb=lb, ub=ub), solver=self.p["solver"],
+                                           initvals=warm, **self.settings)
+        return solution.x if solution.found and np.all(np.isfinite(solution.x)) else None
 
     def sub_step(self, previous, target, t: float, dt: float) -> None:
         """One QP from ``previous`` to ``target`` over ``dt`` (s): updates ``self.q``."""
@@ -191,12 +252,7 @@ class QPIK(VelocityMethod):
             if len(near):
                 G = -np.array([self.evaluator.pair_gradient(q, int(k)) for k in near])
                 h = xi * (d[near] - d_safety) / span
-            if p["solver"] == "daqp":
-                v = daqp_solve(P, c, G, h, lb, ub, self.warm)
-            else:
-                problem = qpsolvers.Problem(P, c, G, h, lb=lb, ub=ub)
-                solution = qpsolvers.solve_problem(problem, solver=p["solver"], initvals=self.warm, **self.settings)
-                v = solution.x if solution.found else None
+            v = self._solve(P, c, G, h, lb, ub, self.warm)
         if v is None or not np.all(np.isfinite(v)):
             raise MethodFailure(f"QP ({p['solver']}) found no solution at t = {t:.4g} s")
         self.warm = v

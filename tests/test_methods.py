@@ -174,8 +174,48 @@ def test_qp_same_answer_from_two_solvers(scene):
     a = simulate(problem, make_method("qp", problem, solver="osqp"))
     b = simulate(problem, make_method("qp", problem, solver="daqp"))
     c = simulate(problem, make_method("qp", problem, solver="quadprog"))
-    np.testing.assert_allclose(a.q, b.q, atol=1e-6)
-    np.testing.assert_allclose(c.q, b.q, atol=1e-6)
+    # a correction with a damper active leaves the task error where only the ε-regularisation decides: the solvers'
+    # own tolerances show there (up to 3e-6 rad: OSQP on panda-spheres, quadprog on paper-s2); the fixed sub-steps
+    # agree to 1e-6
+    np.testing.assert_allclose(a.q, b.q, atol=1e-5)
+    np.testing.assert_allclose(c.q, b.q, atol=1e-5)
+    fixed = [simulate(problem, make_method("qp", problem, solver=s, substep_rule="fixed"))
+             for s in ("osqp", "daqp", "quadprog")]
+    np.testing.assert_allclose(fixed[0].q, fixed[1].q, atol=1e-6)
+    np.testing.assert_allclose(fixed[2].q, fixed[1].q, atol=1e-6)
+
+
+@pytest.mark.parametrize("scene", ["paper-s1", "paper-s2", "window", "ur5-rail-window"])
+def test_the_corrected_qp_tracks_at_least_as_well_as_the_sub_steps_and_keeps_the_damper(scene):
+    """The corrected rule against the fixed 10 ms sub-steps, both measured by hand (FK of the 3R / window by
+    hand on the paper scenes, Pinocchio on the UR5): the tracking error no larger (here below 1e-6 m), the
+    clearance no smaller and within 1 µm of d_s (what at most 3 linearised corrections leave; the fixed sub-steps
+    end 12 µm below it on S1), every joint's displacement per sample within v_max · dt."""
+    problem = load_problem(scene)
+    fixed = simulate(problem, make_method("qp", problem, substep_rule="fixed"))
+    corrected = simulate(problem, make_method("qp", problem))
+    method = make_method("qp", problem)
+
+    def errors(trajectory):
+        if scene.startswith("paper"):
+            reached = np.array([fk_3r_joints(q)[-1][:2] for q in trajectory.q])
+        elif scene == "window":
+            reached = np.array([fk_window_joints(q)[-1][:2] for q in trajectory.q])
+        else:
+            return np.array([np.linalg.norm(problem.robot.frame_placement(q).translation
+                                            - problem.sample_target(problem.samples, k).translation)
+                             for k, q in enumerate(trajectory.q)])
+        return np.linalg.norm(reached - problem.samples.points[:, :2], axis=1)
+
+    assert np.max(errors(corrected)) <= np.max(errors(fixed))
+    assert np.max(errors(corrected)) < 1e-6
+    ev = problem.distances()
+    clearance = min(ev.clearance(q) for q in corrected.q)
+    assert clearance >= min(ev.clearance(q) for q in fixed.q)
+    assert clearance >= method.p["d_safety"] - 1e-6
+    steps = np.abs(np.diff(corrected.q, axis=0))
+    assert np.all(steps <= problem.robot.v_max * np.diff(problem.samples.times)[:, None] + 1e-9)
+    assert all(problem.robot.within_limits(q) for q in corrected.q)
 
 
 def test_parameters_are_validated_at_construction():

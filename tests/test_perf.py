@@ -20,9 +20,12 @@ from redbench.problem.scene import SCENES_DIR
                                    "panda-shelf", "ur5-rail-window"])
 @pytest.mark.parametrize("method", ["stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp"])
 def test_each_floor_follows_its_methods_trajectory(scene, method):
-    """Every built-in has a floor on the five perf scenes (the window's stepwise has no lean closed form)."""
+    """Every built-in, as ``redbench perf`` times it (the QP IK with its fixed sub-steps), has a floor on the five
+    perf scenes (the window's stepwise has no lean closed form)."""
+    from redbench.perf.timing import TIMED_PARAMS
+
     problem = redbench.load_problem(scene)
-    configured = make_method(method, problem)
+    configured = make_method(method, problem, **TIMED_PARAMS.get(method, {}))
     floor = floor_for(configured)
     inputs = lean_inputs(problem)
     reason = floor_cannot_run(floor, problem, inputs)
@@ -30,7 +33,7 @@ def test_each_floor_follows_its_methods_trajectory(scene, method):
         assert reason == "no lean closed form of 'window-manipulator''s manifold"
         return
     assert reason is None
-    reference = redbench.simulate(problem, make_method(method, problem)).q
+    reference = redbench.simulate(problem, make_method(method, problem, **TIMED_PARAMS.get(method, {}))).q
     np.testing.assert_allclose(floor_trajectory(inputs, floor), reference, rtol=0, atol=1e-9)
 
 

@@ -35,6 +35,14 @@ from redbench.running.version import code_version
 
 DEFAULT_SCENES = ("paper-timing", "panda-spheres")
 BUILT_IN = ("stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp")
+# the QP IK is timed with the fixed 10 ms sub-steps that its lean floor writes out and the pink peer shares (its
+# default corrected rule takes a sample in one QP and corrections; its cost against drake-ik is in the reports)
+TIMED_PARAMS = {"qp": {"substep_rule": "fixed"}}
+
+
+def _timed_method(name: str, problem):
+    """The method as ``redbench perf`` times it: its defaults, with ``TIMED_PARAMS``."""
+    return make_method(name, problem, **TIMED_PARAMS.get(name, {}))
 SAME_WORK_TOLERANCE = 1e-9
 PINK_CLOSEST = 4  # pink's barrier over the 4 closest pairs: the same trajectory as every pair (tests/test_peers.py)
 PINK_SETUPS = {"pink (barriers)": {"barriers": True}, f"pink ({PINK_CLOSEST} closest pairs)":
@@ -132,13 +140,13 @@ def measure_scene(scene: str, methods: tuple[str, ...] = BUILT_IN, rounds: int =
     for name in methods:
         if name not in known or known[name].cannot_run(problem):
             continue
-        contestants.append((name, lambda name=name: _step_times(problem, make_method(name, problem), samples)))
-        floor = floor_for(make_method(name, problem))
+        contestants.append((name, lambda name=name: _step_times(problem, _timed_method(name, problem), samples)))
+        floor = floor_for(_timed_method(name, problem))
         reason = "no floor for this method" if floor is None else floor_cannot_run(floor, problem, inputs)
         if reason is not None:
             figures.floor_notes[name] = reason
             continue
-        reference = simulate(problem, make_method(name, problem)).q
+        reference = simulate(problem, _timed_method(name, problem)).q
         try:
             got = floor_trajectory(inputs, floor)
             gap = float(np.abs(got - reference).max())
@@ -150,11 +158,11 @@ def measure_scene(scene: str, methods: tuple[str, ...] = BUILT_IN, rounds: int =
             continue
         figures.floor_notes[name] = f"same trajectory to {gap:.1e}"
         contestants.append((f"{name} floor", lambda name=name: _floor_step_times(
-            inputs, floor_for(make_method(name, problem)))))
+            inputs, floor_for(_timed_method(name, problem)))))
     pink_reason = known["pink"].cannot_run(problem) if "pink" in known else "the pink method is not registered"
     if any(label == "qp" for label, _ in contestants) and pink_reason is None:
         # the suite's own pink peer, with the QP IK's solver and d_s as its barrier's d_min
-        qp = make_method("qp", problem)
+        qp = _timed_method("qp", problem)
         for label, setup in PINK_SETUPS.items():
             contestants.append((label, lambda setup=setup: _step_times(problem, make_method(
                 "pink", problem, solver=qp.p["solver"], d_min=qp.p["d_safety"], **setup), samples)))

@@ -14,6 +14,9 @@ from redbench.method.registry import discover_methods, make_method
 from redbench.problem.scene import scene_names
 
 BUILT_IN = ("stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp")
+# the QP IK's references were written with its sub-steps before the corrected rule became its default: they hold the
+# fixed rule's step to the old code (the corrected rule is checked against the harness in tests/test_methods.py)
+PARAMS = {"qp": {"substep_rule": "fixed"}}
 OUT = Path(__file__).with_name("trajectories.npz")
 
 
@@ -24,7 +27,8 @@ def reference_trajectories() -> dict[str, np.ndarray]:
         problem = redbench.load_problem(scene)
         for name in BUILT_IN:
             if methods[name].cannot_run(problem) is None:
-                found[f"{scene}/{name}"] = redbench.simulate(problem, make_method(name, problem)).q
+                method = make_method(name, problem, **PARAMS.get(name, {}))
+                found[f"{scene}/{name}"] = redbench.simulate(problem, method).q
     return found
 
 
