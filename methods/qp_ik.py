@@ -21,7 +21,9 @@ rules (``substep_rule``):
   sample), with the sample's joint bounds on the whole displacement (``|q + Δq − q_start| ≤ v_max dt``, within
   the position limits) and, per pair within d_i, ``d + (∂d/∂q) Δq ≥ a`` where ``a = d₀ − min(ξ dt, d_i − d_s)
   (d₀ − d_s)/(d_i − d_s)``, d₀ the pair's clearance at the sample's start (capped at d_i): the velocity
-  damper's bound over the sample, relinearised where the step went;
+  damper's bound over the sample, relinearised where the step went. Where that bound is still missed (by more
+  than ``ALLOWED_SLACK``, 1 µm) after the corrections, or a QP has no solution, the sample is taken again from
+  its start with the fixed sub-steps (``fallbacks`` counts them);
 * ``"fixed"``: ``n = ⌈dt/substep⌉`` equal sub-steps towards interpolated targets, each one QP (the rule
   before; at 10 ms the clearance stays above d_s).
 
@@ -67,6 +69,7 @@ warnings.filterwarnings("ignore", category=SparseConversionWarning)
 DEFAULT_SOLVER = "daqp" if "daqp" in qpsolvers.available_solvers else "osqp"
 CORRECTIONS = 3  # the corrected rule's largest number of corrections per sample
 CORRECTED_TASK_TOL = 1e-9  # m or rad: the task error at which the corrections stop
+ALLOWED_SLACK = 1e-6  # m: how far below the sample's damper bound a corrected configuration may end (linearisation)
 NO_LOWER = -1e30  # daqp's "no lower bound" (qpsolvers' own value)
 
 
@@ -168,6 +171,7 @@ class QPIK(VelocityMethod):
         self.gains = (self.p["feedback"], self.p["d_influence"], self.p["d_safety"])
         self.xi, self.task_space = self.p["xi"], problem.task_space
         self.warm = np.zeros(n)
+        self.fallbacks = 0  # samples the corrected rule took again with the fixed sub-steps
         self.settings = TIGHT.get(self.p["solver"], {})
         self.osqp = None
         if self.p["solver"] == "osqp":
@@ -177,6 +181,10 @@ class QPIK(VelocityMethod):
         n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
         if n > 1 and self.p["substep_rule"] == "corrected":
             return self.corrected_step(target, t, dt)
+        return self._sub_steps(target, t, dt, n)
+
+    def _sub_steps(self, target, t: float, dt: float, n: int) -> np.ndarray:
+        """The fixed rule: n equal sub-steps towards targets interpolated from the last one."""
         start = self.previous_target
         for j in range(1, n + 1):
             end = target if j == n else interpolate_target(self.problem, start, target, j / n)
@@ -189,18 +197,24 @@ class QPIK(VelocityMethod):
         docstring): updates ``self.q``."""
         _, d_influence, d_safety = self.gains
         span = d_influence - d_safety
-        q_start = self.q.copy()
+        q_start, warm_start, previous = self.q.copy(), self.warm.copy(), self.previous_target
         entry = np.minimum(self.evaluator.raw_distances(q_start), d_influence)
         allowed = entry - min(self.xi * dt, span) * (entry - d_safety) / span  # the sample's damper, per pair
-        self.sub_step(self.previous_target, target, t, dt)
+        try:
+            self.sub_step(previous, target, t, dt)
+        except MethodFailure:
+            return self._fixed_from(q_start, warm_start, previous, target, t, dt)
         self.previous_target = target
-        for _ in range(CORRECTIONS):
+        for _ in range(CORRECTIONS + 1):
             q = self.q
             error = task_error(self.problem, q, target, self.data)
             d = self.evaluator.raw_distances(q)
             near = np.flatnonzero(d < d_influence)
-            if np.max(np.abs(error)) <= CORRECTED_TASK_TOL and np.all(d[near] >= allowed[near]):
-                break
+            if np.all(d[near] >= allowed[near] - ALLOWED_SLACK) and (
+                    np.max(np.abs(error)) <= CORRECTED_TASK_TOL or _ == CORRECTIONS):
+                return self.q.copy()
+            if _ == CORRECTIONS:  # the damper's bound not met after the corrections: the fixed sub-steps instead
+                return self._fixed_from(q_start, warm_start, previous, target, t, dt)
             J = self.robot.task_jacobian(q, self.task_space, self.data)
             moved = q - q_start
             lb = np.maximum(-self.v_max * dt - moved, self.q_lower - q)
@@ -211,10 +225,18 @@ class QPIK(VelocityMethod):
                 h = (d[near] - allowed[near]) / dt
             # solved for the rate Δq/dt (rad/s), the velocity step's scale: the solvers' tolerances then mean the same
             rate = self._solve(J.T @ J + self.damping, -J.T @ error / dt, G, h, lb / dt, ub / dt, np.zeros(len(q)))
-            if rate is None:
-                break  # no correction within the bounds: the configuration reached stands
+            if rate is None:  # no correction within the bounds
+                if np.all(d[near] >= allowed[near] - ALLOWED_SLACK):
+                    return self.q.copy()  # the configuration reached stands
+                return self._fixed_from(q_start, warm_start, previous, target, t, dt)
             self.q = self.clip(q + rate * dt)
         return self.q.copy()
+
+    def _fixed_from(self, q_start, warm_start, previous, target, t: float, dt: float) -> np.ndarray:
+        """The sample again from its start with the fixed sub-steps (the corrected rule's fallback)."""
+        self.q, self.warm, self.previous_target = q_start.copy(), warm_start.copy(), previous
+        self.fallbacks += 1
+        return self._sub_steps(target, t, dt, max(1, math.ceil(dt / self.p["substep"] - 1e-9)))
 
     def _solve(self, P, c, G, h, lb, ub, warm) -> np.ndarray | None:
         """The QP ``min ½xᵀPx + cᵀx`` s.t. ``Gx ≤ h`` (rows of G may be None), ``lb ≤ x ≤ ub`` with the chosen
