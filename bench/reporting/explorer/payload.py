@@ -78,11 +78,23 @@ def _joint_limits(spec) -> dict[str, list[float]]:
             if limits.of(kind) is not None}
 
 
+def _replay(scene: str) -> dict:
+    """The scene as the 3-D replay draws it (``replay_model``), or why it cannot be drawn."""
+    from redbench.problem.catalog import load_problem
+    from redbench.reporting.explorer.replay_model import replay_model
+
+    try:
+        return replay_model(load_problem(scene))
+    except RedbenchError as exc:
+        return {"reason": f"the scene no longer loads: {str(exc).splitlines()[0]}"}
+
+
 def scene_facts(scenes: list[str], with_marks: set[str]) -> dict[str, dict]:
     """Per scene: its robot, and for the scenes in ``with_marks`` (those with a stored series) the
     criterion threshold λ (m) and the collision boundary r of ``d_min`` (m: the largest obstacle
-    radius where ``d_min`` is measured from obstacle centres, 0 where from surfaces) and the joint limits
-    (``_joint_limits``), read from the scene or family file as it is now. A file that has gone or no longer
+    radius where ``d_min`` is measured from obstacle centres, 0 where from surfaces), the joint limits
+    (``_joint_limits``) and what the 3-D replay draws (``_replay``), read from the scene or family file as it
+    is now. A file that has gone or no longer
     reads gives ``robot: null``."""
     from redbench.problem.catalog import read_any_scene as read_scene
     from redbench.problem.families import load_family, resolve_family_path
@@ -98,7 +110,7 @@ def scene_facts(scenes: list[str], with_marks: set[str]) -> dict[str, dict]:
                 facts["robot"] = spec.robot
                 radius = max((o.centre_offset for o in spec.obstacles if o.criterion), default=0.0)
                 facts.update(lambda_m=spec.criterion.lam, r_m=radius if spec.criterion.dmin == "centre" else 0.0,
-                             dmin=spec.criterion.dmin, limits=_joint_limits(spec))
+                             dmin=spec.criterion.dmin, limits=_joint_limits(spec), replay=_replay(scene))
             elif family != scene:
                 if family not in robots:
                     robots[family] = load_family(resolve_family_path(family)).robot

@@ -3,7 +3,8 @@
 Layout of ``SITE`` (default ``DIR/explore``)::
 
     index.html            the page (static: every stored string reaches it as data, set as text)
-    assets/               explorer.js, explorer.css, vega.js (Vega, Vega-Lite and Vega-Embed)
+    assets/               explorer.js, explorer.css, vega.js (Vega, Vega-Lite and Vega-Embed), replay.js (the 3-D
+                          replay), three.js (three.js, vendored by scripts/vendor-three) and its licence
     data/cells.js         window.REDBENCH = {...}: run facts, the cell table, summaries per group
     data/compare.js       window.REDBENCH_COMPARE = {...} or null (``--baseline`` not given)
     data/series/<id>.js   REDBENCH_SERIES("series/<id>", {series}): one cell's stored series, loaded when opened
@@ -29,7 +30,8 @@ from redbench.reporting.explorer.payload import baseline_cells, cells_payload, c
 from redbench.reporting.results_view import ResultsView
 from redbench.running.store import Store
 
-ASSETS = ("index.html", "explorer.js", "explorer.css")
+# three.js and its licence: vendored by scripts/vendor-three (its version in three.js's first line)
+ASSETS = ("index.html", "explorer.js", "explorer.css", "replay.js", "three.js", "three-LICENSE.txt")
 MARKER = "data/cells.js"  # a folder with this file is a site this command may replace
 
 

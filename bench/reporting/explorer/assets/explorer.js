@@ -216,6 +216,10 @@
         tooltip: [{ field: o.x || "t", type: "quantitative" }, { field: "value", type: "quantitative", format: ".6~g" }],
       },
     }];
+    // the replay's cursor: a vertical rule at the shown sample (data "cursor", set by moveCursors)
+    layers.push({ data: { name: "cursor", values: [] },
+      mark: { type: "rule", color: "#444", strokeWidth: 1 },
+      encoding: { x: { field: o.x || "t", type: "quantitative" } } });
     if (o.rules && o.rules.length) {
       layers.push({
         data: { name: "rules", values: o.rules },
@@ -344,12 +348,28 @@
     }
     plots.push(["steps", lineSpec("time per step (the method's own step, stored)", all("steps"), "step time [s]",
       { ...single, x: "step", xTitle: "step", format: "~s" })]);
+    const replayBox = el("div", { id: "cell-replay" });
+    box.append(replayBox);
     for (const [name, spec] of plots) await plot(box, name, spec);
+    if (window.redbenchReplay) {
+      window.redbenchReplay.show(replayBox, marks.replay, entries, moveCursors);
+    } else {
+      replayBox.append(el("p", { class: "replay-note" }, "The 3-D replay's script did not load; the plots are unaffected."));
+    }
+  }
+  // every open plot's cursor to sample k at time t (s)
+  function moveCursors(k, t) {
+    explorer.cursor = { k, t };
+    for (const view of Object.values(explorer.views)) {
+      view.data("cursor", [{ t, step: k }]);
+      view.runAsync().catch((e) => console.error(e));
+    }
   }
   // a cell's page; with ``otherId``, a second cell of the same scene beside it (columns A and B, both
   // series in the same plots)
   async function renderCell(id, otherId) {
     explorer.views = {};
+    if (window.redbenchReplay) window.redbenchReplay.stop();
     clear($("cell-plots"));
     const row = D.rows[id];
     const withBaseline = otherId === "baseline";

@@ -1,0 +1,134 @@
+"""The explorer's 3-D replay in a real headless Chromium (WebGL by SwiftShader): the canvas draws, the link
+placements the scene graph holds at three slider positions equal Pinocchio's forward kinematics of the stored
+configurations, a second cell is drawn beside the first, the plots' cursors follow the slider, no console errors,
+and without WebGL a message with the plots unaffected."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from redbench.problem.catalog import load_problem
+from redbench.reporting.explorer.site import build_site
+from redbench.running.matrix import load_matrix
+from redbench.running.runner import run_matrix
+from redbench.running.store import Store
+from tests.browser import browser, open_page, wait_ready
+
+MATRIX = """
+name = "replay"
+timing_repeats = 0
+[[groups]]
+scenes = ["panda-pose", "paper-s1", "ur5-rail-window"]
+methods = ["stepwise", "gpm"]
+"""
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    root = tmp_path_factory.mktemp("replay")
+    (root / "m.toml").write_text(MATRIX)
+    run_matrix(load_matrix(root / "m.toml"), root / "store", progress=False)
+    index, _ = build_site(root / "store", root / "site")
+    store = Store(root / "store", readonly=True)
+    cells = {(c["scene"], c["method"]): c for c in store.cells(store.latest_run()["id"])}
+    series = {k: store.series(c["key"]) for k, c in cells.items()}
+    store.close()
+    return {"index": index, "series": series}
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    with browser() as opened:
+        yield opened
+
+
+def _cell_id(page, scene: str, method: str) -> int:
+    return page.evaluate("([scene, method]) => { const D = window.REDBENCH, c = D.columns; "
+                         "return D.rows.find((r) => r[c.indexOf('scene')] === scene && "
+                         "r[c.indexOf('method')] === method)[0]; }", [scene, method])
+
+
+def _open_cell(chromium, index, scene, method, other=None):
+    page, messages = open_page(chromium, index.as_uri())
+    first = _cell_id(page, scene, method)
+    route = f"cell/{first}" + (f"/vs/{_cell_id(page, scene, other)}" if other else "")
+    page.evaluate(f"location.hash = '#{route}'")
+    wait_ready(page, route)
+    page.wait_for_function("() => window.redbenchReplay.current !== null", timeout=30000)
+    return page, messages
+
+
+def _pinocchio_placements(problem, q: np.ndarray) -> dict[str, np.ndarray]:
+    """World placements (4 × 4) of the robot's geometries at q by Pinocchio itself."""
+    geometry = problem.distance_model.geometry
+    data, geom_data = problem.robot.model.createData(), pin.GeometryData(geometry)
+    pin.updateGeometryPlacements(problem.robot.model, data, geometry, geom_data, q)
+    return {g.name: geom_data.oMg[i].homogeneous for i, g in enumerate(geometry.geometryObjects)
+            if g.parentJoint != 0}
+
+
+@pytest.mark.parametrize("scene", ["panda-pose", "paper-s1", "ur5-rail-window"])
+def test_the_drawn_links_are_pinocchios_fk_of_the_stored_configurations(site, chromium, scene):
+    page, messages = _open_cell(chromium, site["index"], scene, "stepwise")
+    problem = load_problem(scene)
+    q = site["series"][(scene, "stepwise")].q
+    samples = page.evaluate("window.redbenchReplay.current.samples")
+    assert samples == len(q)
+    worst = 0.0
+    for k in (0, samples // 2, samples - 1):
+        page.fill("#replay-slider", str(k))
+        page.dispatch_event("#replay-slider", "input")
+        drawn = page.evaluate("window.redbenchReplay.current.placements(0)")
+        expected = _pinocchio_placements(problem, q[k])
+        assert {d["name"] for d in drawn} == set(expected)
+        for d in drawn:
+            worst = max(worst, float(np.max(np.abs(np.array(d["matrix"]).reshape(4, 4) - expected[d["name"]]))))
+        assert page.evaluate("window.explorer.cursor.k") == k  # the plots' cursors moved with the slider
+        t = page.evaluate("window.explorer.cursor.t")
+        assert t == pytest.approx(float(site["series"][(scene, "stepwise")].t[k]), abs=0)
+    assert worst < 1e-9
+    # the canvas is drawn: far from one colour
+    pixels = page.evaluate("""() => { const c = document.getElementById('replay-canvas');
+        const g = document.createElement('canvas'); g.width = c.width; g.height = c.height;
+        const x = g.getContext('2d'); x.drawImage(c, 0, 0);
+        const d = x.getImageData(0, 0, c.width, c.height).data; let other = 0;
+        for (let i = 0; i < d.length; i += 4) if (d[i] < 240 || d[i + 1] < 240 || d[i + 2] < 240) other++;
+        return other; }""")
+    assert pixels > 2000
+    assert messages.errors() == []
+    page.close()
+
+
+def test_a_second_cell_is_drawn_beside_the_first(site, chromium):
+    page, messages = _open_cell(chromium, site["index"], "panda-pose", "stepwise", other="gpm")
+    assert page.evaluate("window.redbenchReplay.current.cells") == 2
+    problem = load_problem("panda-pose")
+    k = 75
+    page.fill("#replay-slider", str(k))
+    page.dispatch_event("#replay-slider", "input")
+    for cell, method in ((0, "stepwise"), (1, "gpm")):
+        expected = _pinocchio_placements(problem, site["series"][("panda-pose", method)].q[k])
+        for d in page.evaluate(f"window.redbenchReplay.current.placements({cell})"):
+            assert np.max(np.abs(np.array(d["matrix"]).reshape(4, 4) - expected[d["name"]])) < 1e-9
+    assert messages.errors() == []
+    page.close()
+
+
+def test_without_webgl_a_message_and_the_plots_unaffected(site, chromium):
+    page = chromium.new_page(viewport={"width": 1400, "height": 1000})
+    errors = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.add_init_script("HTMLCanvasElement.prototype.getContext = (function (get) { return function (kind, ...a) {"
+                         " return kind.startsWith('webgl') ? null : get.call(this, kind, ...a); }; })"
+                         "(HTMLCanvasElement.prototype.getContext);")
+    page.goto(site["index"].as_uri())
+    wait_ready(page)
+    first = _cell_id(page, "panda-pose", "stepwise")
+    page.evaluate(f"location.hash = '#cell/{first}'")
+    wait_ready(page, f"cell/{first}")
+    page.wait_for_selector("#cell-replay .replay-note")
+    assert "needs WebGL" in page.inner_text("#cell-replay .replay-note")
+    assert page.evaluate("Object.keys(window.explorer.views).length") >= 6  # every plot drawn
+    assert errors == []
+    page.close()
