@@ -1,7 +1,7 @@
 """The explorer's 3-D replay in a real headless Chromium (WebGL by SwiftShader): the canvas draws, the link
 placements the scene graph holds at three slider positions equal Pinocchio's forward kinematics of the stored
 configurations, a second cell is drawn beside the first, the plots' cursors follow the slider, no console errors,
-and without WebGL a message with the plots unaffected."""
+and without WebGL a message with the plots unaffected; metrics in the units a reader expects."""
 
 import numpy as np
 import pinocchio as pin
@@ -131,4 +131,27 @@ def test_without_webgl_a_message_and_the_plots_unaffected(site, chromium):
     assert "needs WebGL" in page.inner_text("#cell-replay .replay-note")
     assert page.evaluate("Object.keys(window.explorer.views).length") >= 6  # every plot drawn
     assert errors == []
+    page.close()
+
+
+def test_metrics_read_in_the_units_a_reader_expects_with_the_stored_value_kept(site, chromium):
+    """A cell's metrics in words and mm / mrad / µs, the shown value the stored one scaled (4 digits), the exact
+    stored value in title and data-value; a family or scene's error distribution on a log scale by default."""
+    page, messages = _open_cell(chromium, site["index"], "panda-pose", "gpm")
+    rows = page.eval_on_selector_all("#cell-metrics tbody tr", "rows => rows.map(r => [r.dataset.metric, "
+                                     "...Array.from(r.children).map(c => [c.textContent, c.title, c.dataset.value])])")
+    by_name = {r[0]: r[1:] for r in rows}
+    for name, words, unit, scale in (("max_tracking_error_m", "max tracking error", "mm", 1e3),
+                                     ("max_orientation_error_rad", "max orientation error", "mrad", 1e3),
+                                     ("min_clearance_m", "min clearance", "mm", 1e3)):
+        label, shown_unit, value = by_name[name][:3]
+        assert label[0] == words and shown_unit[0] == unit
+        stored = float(value[2])
+        assert float(value[1]) == stored  # the title holds the exact stored value
+        assert float(value[0]) == pytest.approx(stored * scale, rel=5e-4)
+    page.evaluate("location.hash = '#groups/panda-pose'")
+    wait_ready(page, "groups/panda-pose")
+    assert page.is_checked("#group-log")  # max tracking error: a log scale by default
+    assert page.evaluate("window.explorer.views.distribution.scale('x').type") == "log"
+    assert messages.errors() == []
     page.close()

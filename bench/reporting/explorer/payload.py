@@ -63,8 +63,39 @@ def metric_unit(name: str) -> str:
     return ""  # steps, timed_runs, final_H, max_H
 
 
+# what a reader expects to read (SI unit → shown unit, factor): lengths in mm, angles in mrad, step times in µs
+DISPLAY_UNITS = {"m": ("mm", 1e3), "rad": ("mrad", 1e3)}
+STEP_TIMES = ("median_step_s", "p90_step_s")
+# errors that span decades across methods (1e-13 to 1e-2 m): their distributions on a log scale by default
+LOG_BY_DEFAULT = ("max_tracking_error_m", "rms_tracking_error_m", "max_orientation_error_rad", "median_step_s",
+                  "p90_step_s", "total_s")
+LABELS = {"final_H": "final H_v", "max_H": "max H_v", "sum_H": "Σ H_v", "min_dmin_m": "min d_min",
+          "executable_as_timed": "executable as timed (1: yes)", "timed_runs": "timed runs",
+          "rms_tracking_error_m": "RMS tracking error", "rms_joint_acceleration": "RMS joint acceleration",
+          "joint_travel_per_m": "joint travel per metre of path", "median_step_s": "median step time",
+          "p90_step_s": "90th percentile step time", "total_s": "total run time",
+          "time_optimal_duration_s": "time-optimal duration"}
+
+
+def metric_display(name: str) -> dict:
+    """How the page shows a metric: ``label`` (words), ``display_unit`` and ``scale`` (the shown value is the
+    stored one × scale; the stored value stays in ``title`` and ``data-value``), ``log`` (its distribution on a
+    log scale by default)."""
+    unit = metric_unit(name)
+    stem = name.removesuffix("_prismatic")
+    label = LABELS.get(stem) or stem.removesuffix("_m").removesuffix("_s").removesuffix("_rad").replace("_", " ")
+    if name.endswith("_prismatic"):
+        label += " (prismatic joints)"
+    shown, scale = DISPLAY_UNITS.get(unit, (unit, 1.0))
+    if name in STEP_TIMES:
+        shown, scale = "µs", 1e6
+    elif unit == "s":
+        shown, scale = "s", 1.0
+    return {"label": label, "display_unit": shown, "scale": scale, "log": name in LOG_BY_DEFAULT}
+
+
 def metrics_meta() -> list[dict]:
-    return [{"name": m, "unit": metric_unit(m)} for m in METRIC_COLUMNS]
+    return [{"name": m, "unit": metric_unit(m), **metric_display(m)} for m in METRIC_COLUMNS]
 
 
 def _joint_limits(spec) -> dict[str, list[float]]:

@@ -45,6 +45,15 @@
     if (Number.isInteger(v) && Math.abs(v) < 1e6) return String(v);
     return v.toPrecision(4);
   }
+  // a metric as the page shows it: in the unit a reader expects (meta: label, display_unit, scale), the stored
+  // value kept exact in the cell's title and data-value
+  function displayed(m, v) {
+    return v === null || v === undefined || typeof v !== "number" ? fmt(v) : fmt(v * meta[m].scale);
+  }
+  function metricTitle(m) {
+    const d = meta[m];
+    return d.display_unit ? `${d.label} [${d.display_unit}]` : d.label;
+  }
   function cellLabel(scene, method, params, repeat) {
     return `${scene}/${method}${params === "{}" ? "" : " " + params}#${repeat}`;
   }
@@ -108,14 +117,15 @@
     const head = clear(table.tHead);
     head.append(el("tr", null, header("scene", "scene"), header("method", "method"), header("params", "parameters"),
       header("repeat", "repeat"), header("status", "status"),
-      state.metrics.map((m) => header(m, m, meta[m].unit ? `unit: ${meta[m].unit}` : null))));
+      state.metrics.map((m) => header(m, metricTitle(m), `${m}` + (meta[m].unit ? ` (stored in ${meta[m].unit})` : "")))));
     const body = clear(table.tBodies[0]);
     for (const r of shown) {
       const status = STATUSES.includes(r[col.status]) ? `status-${r[col.status]}` : null;
       body.append(el("tr", { "data-id": r[col.id], class: status, onclick: () => { location.hash = `#cell/${r[col.id]}`; } },
         el("td", null, r[col.scene]), el("td", null, r[col.method]), el("td", null, r[col.params]),
         el("td", { class: "num" }, r[col.repeat]), el("td", null, r[col.status]),
-        state.metrics.map((m) => el("td", { class: "num", "data-value": r[col[m]] }, fmt(r[col[m]])))));
+        state.metrics.map((m) => el("td", { class: "num", "data-value": r[col[m]],
+          title: r[col[m]] === null ? null : `${r[col[m]]} ${meta[m].unit}`.trim() }, displayed(m, r[col[m]])))));
     }
     $("cells-count").textContent = `${rows.length} of ${D.rows.length} cells match` +
       (rows.length > PAGE ? `; ${PAGE} a page` : "");
@@ -410,14 +420,14 @@
     }
     const table = $("cell-metrics");
     clear(table.tHead).append(el("tr", null, el("th", null, "metric"), el("th", null, "unit"),
-      rows.map((r, i) => el("th", null, other ? `stored value (${names[i]})` : "stored value"))));
+      rows.map((r, i) => el("th", null, other ? `value (${names[i]})` : "value")), el("th", null, "stored as")));
     const body = clear(table.tBodies[0]);
     for (const m of D.metrics) {
       const values = rows.map((r) => r[col[m.name]]);
       if (values.every((v) => v === null)) continue;
-      body.append(el("tr", { "data-metric": m.name }, el("td", null, m.name), el("td", null, m.unit),
+      body.append(el("tr", { "data-metric": m.name }, el("td", { title: m.name }, m.label), el("td", null, m.display_unit),
         values.map((v, i) => el("td", { class: "num", "data-value": v, "data-cell": "AB"[i], title: v === null ? null : String(v) },
-          fmt(v)))));
+          displayed(m.name, v))), el("td", { class: "stored-as" }, `${m.name} [${m.unit || "1"}]`)));
     }
     const note = $("cell-series-note");
     const missing = rows.filter((r) => seriesFile(r) === null);
@@ -449,6 +459,9 @@
     options($("group-choice"), groups, null);
     options($("group-metric"), D.metrics.filter((m) => D.rows.some((r) => r[col[m.name]] !== null)).map((m) => m.name), null);
     $("group-metric").value = "max_tracking_error_m";
+    // errors that span decades start on a log scale (the metric's default; the box stays the reader's to change)
+    $("group-log").checked = !!meta["max_tracking_error_m"].log;
+    $("group-metric").addEventListener("input", () => { $("group-log").checked = !!meta[$("group-metric").value].log; });
     for (const id of ["group-choice", "group-metric", "group-log"]) {
       $(id).addEventListener("input", () => {
         const hash = `#groups/${encodeURIComponent($("group-choice").value)}`;
@@ -472,28 +485,30 @@
     const head = clear(table.tHead);
     head.append(el("tr", null, el("th", null, "method"), el("th", null, "cells"), el("th", null, "instances"),
       el("th", null, "success (95 % Wilson)"), el("th", null, "collision free (95 % Wilson)"),
-      D.shown_metrics.map((m) => el("th", null, `median ${m}`))));
+      D.shown_metrics.map((m) => el("th", { title: m }, `median ${metricTitle(m)}`))));
     const body = clear(table.tBodies[0]);
     for (const g of summaries) {
       body.append(el("tr", { "data-label": g.label }, el("td", null, g.label), el("td", { class: "num" }, g.cells),
         el("td", { class: "num" }, g.instances), el("td", null, rate(g.success)), el("td", null, rate(g.collision_free)),
-        D.shown_metrics.map((m) => el("td", { class: "num", "data-value": g.medians[m] }, fmt(g.medians[m])))));
+        D.shown_metrics.map((m) => el("td", { class: "num", "data-value": g.medians[m],
+          title: g.medians[m] === null ? null : String(g.medians[m]) }, displayed(m, g.medians[m])))));
     }
     const values = D.rows.filter((r) => r[col.family] === group && r[col.status] === "ok" && r[col[metric]] !== null &&
-      (!log || r[col[metric]] > 0)).map((r) => ({ method: r[col.label], value: r[col[metric]] }));
+      (!log || r[col[metric]] > 0)).map((r) => ({ method: r[col.label], value: r[col[metric]] * meta[metric].scale,
+      stored: r[col[metric]] }));
     $("group-note").textContent = `${values.length} ok cells of ${group} with a value of ${metric}` +
       (summaries.length && summaries[0].kind === "family" ? " (one per instance and method)" : "");
     const box = clear($("group-plot"));
     if (!values.length) return;
     const spec = {
       $schema: "https://vega.github.io/schema/vega-lite/v6.json",
-      title: `${metric} over the ok cells of ${group}`,
+      title: `${meta[metric].label} over the ok cells of ${group}` + (log ? " (log scale)" : ""),
       width: 640,
       data: { name: "values", values },
       mark: { type: "boxplot", extent: "min-max" },
       encoding: {
         y: { field: "method", type: "nominal", title: null },
-        x: { field: "value", type: "quantitative", title: `${metric} [${meta[metric].unit}]`,
+        x: { field: "value", type: "quantitative", title: metricTitle(metric),
           scale: { type: log ? "log" : "linear", zero: false } },
       },
     };
