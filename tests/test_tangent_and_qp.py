@@ -57,29 +57,34 @@ def test_qp_defaults_keep_clear_on_every_built_in_scene(scene):
 
 
 def test_qp_damper_holds_at_every_sub_step_and_xi_acts(monkeypatch):
+    """Every QP the fixed rule solves (daqp, called directly) keeps each near pair's damper row, and a slower
+    damper (ξ) keeps the link farther away under both rules."""
     problem = redbench.load_problem("paper-s1")
+    fixed = {**problem.method_defaults("qp"), "substep_rule": "fixed"}
     solves = []
-    original = qp_ik.qpsolvers.solve_problem
+    original = qp_ik.daqp_solve
 
-    def recording(qp, **kwargs):
-        solution = original(qp, **kwargs)
-        solves.append((qp.G, qp.h, solution.x))
-        return solution
+    def recording(P, c, G, h, lb, ub, warm):
+        x = original(P, c, G, h, lb, ub, warm)
+        solves.append((G, h, x))
+        return x
 
-    monkeypatch.setattr(qp_ik.qpsolvers, "solve_problem", recording)
-    redbench.simulate(problem, qp_ik.QPIK(**problem.method_defaults("qp")))
+    monkeypatch.setattr(qp_ik, "daqp_solve", recording)
+    redbench.simulate(problem, qp_ik.QPIK(**fixed))
     assert len(solves) == 10 * 10  # 10 samples of 100 ms, each in 10 sub-steps of 10 ms
     active = 0
     for G, h, v in solves:
-        rows = h < qp_ik.INACTIVE
-        active += int(rows.sum())
-        assert np.all(G[rows] @ v <= h[rows] + 1e-9)  # (∂d/∂q) v ≥ −ξ (d − d_s)/(d_i − d_s)
+        if G is None:
+            continue
+        active += len(h)
+        assert np.all(G @ v <= h + 1e-9)  # (∂d/∂q) v ≥ −ξ (d − d_s)/(d_i − d_s)
     assert active > 0  # the damper was exercised
-    monkeypatch.setattr(qp_ik.qpsolvers, "solve_problem", original)
+    monkeypatch.setattr(qp_ik, "daqp_solve", original)
     evaluator = problem.distances()
-    gentle, eager = (min(evaluator.raw_distances(q).min() for q in redbench.simulate(
-        problem, qp_ik.QPIK(**{**problem.method_defaults("qp"), "xi": xi})).q) for xi in (0.02, 0.5))
-    assert gentle > eager > 0  # a slower damper keeps the link farther away
+    for params in (fixed, problem.method_defaults("qp")):
+        gentle, eager = (min(evaluator.raw_distances(q).min() for q in redbench.simulate(
+            problem, qp_ik.QPIK(**{**params, "xi": xi})).q) for xi in (0.02, 0.5))
+        assert gentle > eager > 0  # a slower damper keeps the link farther away
 
 
 @pytest.mark.parametrize("scene", ["paper-s1", "paper-s2", "paper-s2-lambda40", "window", "paper-timing"])
