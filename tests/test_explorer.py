@@ -294,3 +294,20 @@ def test_the_report_links_to_the_explorer_where_both_exist(sites, tmp_path):
     index, _ = build_site(c)
     data = (index.parent / "data" / "cells.js").read_text()
     assert json.loads(data.split("=", 1)[1].rstrip().rstrip(";"))["links"]["report"] == "../report.html"
+
+
+def test_a_familys_paired_differences_are_the_stored_values_paired_by_instance(sites, chromium):
+    """The families view's paired plot: per instance stepwise's min clearance minus each other method's, as
+    Python pairs the stored cells (both ok, one repeat each here)."""
+    page, messages = open_page(chromium, sites["index"].as_uri() + "#groups/planar3r-near-path")
+    page.select_option("#group-metric", "min_clearance_m")
+    wait_ready(page, "groups/planar3r-near-path")
+    page.wait_for_function("() => window.explorer.paired !== undefined && window.explorer.views.paired")
+    paired = page.evaluate("window.explorer.paired")
+    cells = [c for c in stored_cells(sites["b"]) if c["scene"].startswith("planar3r-near-path#") and c["status"] == "ok"]
+    reference = {c["scene"]: c["metrics"]["min_clearance_m"] for c in cells if c["method"] == "stepwise"}
+    expected = sorted((c["scene"], reference[c["scene"]] - c["metrics"]["min_clearance_m"]) for c in cells
+                      if c["method"] != "stepwise" and c["scene"] in reference)
+    assert paired["reference"] == "stepwise"
+    assert sorted((p["scene"], p["stored"]) for p in paired["pairs"]) == expected and len(expected) == 4
+    assert messages.errors() == []
