@@ -513,6 +513,53 @@
       },
     };
     await plot(box, "distribution", spec);
+    if (summaries.length && summaries[0].kind === "family") await pairedPlot(box, group, metric);
+  }
+  // a family's paired view: per instance, the reference method's value minus each other method's (both ok; the
+  // median over repeats), as the report's paired tables pair them; the reference is stepwise where it ran
+  function pairedDifferences(group, metric) {
+    const byInstance = {};
+    for (const r of D.rows) {
+      if (r[col.family] !== group || r[col.status] !== "ok" || r[col[metric]] === null) continue;
+      const cells = (byInstance[r[col.scene]] = byInstance[r[col.scene]] || {});
+      (cells[r[col.label]] = cells[r[col.label]] || []).push(r[col[metric]]);
+    }
+    const median = (v) => {
+      const s = v.slice().sort((a, b) => a - b), m = s.length >> 1;
+      return s.length % 2 ? s[m] : (s[m - 1] + s[m]) / 2;
+    };
+    const labels = new Set(Object.values(byInstance).flatMap((c) => Object.keys(c)));
+    const reference = labels.has("stepwise") ? "stepwise" : [...labels].sort()[0];
+    const out = [];
+    for (const [scene, cells] of Object.entries(byInstance)) {
+      if (!cells[reference]) continue;
+      for (const [label, values] of Object.entries(cells)) {
+        if (label === reference) continue;
+        const stored = median(cells[reference]) - median(values);
+        out.push({ method: `${reference} − ${label}`, scene, stored, value: stored * meta[metric].scale });
+      }
+    }
+    return { reference, pairs: out };
+  }
+  async function pairedPlot(box, group, metric) {
+    const { reference, pairs } = pairedDifferences(group, metric);
+    explorer.paired = { reference, pairs };
+    if (!pairs.length) return;
+    box.append(el("p", { class: "paired-note" }, `Paired on the same instances: ${reference} minus each method ` +
+      `(${pairs.length} pairs where both ran ok; the report's paired tables add the failed runs and the tests).`));
+    await plot(box, "paired", {
+      $schema: "https://vega.github.io/schema/vega-lite/v6.json",
+      title: `paired differences of ${meta[metric].label}, ${reference} − each method, per instance`,
+      width: 640,
+      data: { name: "values", values: pairs },
+      layer: [
+        { mark: { type: "boxplot", extent: "min-max" },
+          encoding: { y: { field: "method", type: "nominal", title: null },
+            x: { field: "value", type: "quantitative", title: `difference [${meta[metric].display_unit || "1"}]` } } },
+        { data: { values: [{ zero: 0 }] }, mark: { type: "rule", color: "#c00000", strokeDash: [4, 3] },
+          encoding: { x: { field: "zero", type: "quantitative" } } },
+      ],
+    });
   }
 
   // ---- comparison with a baseline store ----
