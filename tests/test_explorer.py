@@ -304,7 +304,8 @@ def test_a_familys_paired_differences_are_the_stored_values_paired_by_instance(s
     wait_ready(page, "groups/planar3r-near-path")
     page.wait_for_function("() => window.explorer.paired !== undefined && window.explorer.views.paired")
     paired = page.evaluate("window.explorer.paired")
-    cells = [c for c in stored_cells(sites["b"]) if c["scene"].startswith("planar3r-near-path#") and c["status"] == "ok"]
+    cells = [c for c in stored_cells(sites["b"])
+             if c["scene"].startswith("planar3r-near-path#") and c["status"] == "ok"]
     reference = {c["scene"]: c["metrics"]["min_clearance_m"] for c in cells if c["method"] == "stepwise"}
     expected = sorted((c["scene"], reference[c["scene"]] - c["metrics"]["min_clearance_m"]) for c in cells
                       if c["method"] != "stepwise" and c["scene"] in reference)
