@@ -249,3 +249,44 @@ def test_the_vectorised_manifolds_reach_the_target_by_pinocchio_fk_and_agree_wit
                 else:
                     assert np.max(np.abs(placement.translation[:len(target)] - target)) < 1e-9
     assert feasible_rows > 100
+
+
+def test_a_cell_that_leaves_q0s_branch_is_not_compared_with_its_optimum():
+    """The optimum is q0's branch's: a QP cell whose stored configurations flip the 3R's elbow is flagged, the
+    stepwise method (which holds the branch by construction) is not; a cell without a series is flagged too."""
+    import pandas as pd
+
+    from redbench.reporting.best_gaps import cell_gaps
+    from redbench.running.metrics import Series
+
+    problem = load_problem("paper-s1")
+    manifold = problem.robot.manifold("xy")
+    branch = manifold.branch_of(problem.q0)
+    target = problem.sample_target(problem.samples, 1)
+    theta = np.array([problem.q0[0]])
+    flipped = manifold.configuration(target, theta, -branch).q
+    assert flipped is not None and manifold.branch_of(flipped) != branch
+    n = len(problem.samples.times)
+    qs = np.tile(problem.q0, (n, 1))
+    qs[1] = flipped
+    series = {"flips": Series(problem.samples.times, qs, *(np.zeros((n, 3)),) * 2, *(np.zeros(n),) * 3,
+                              np.zeros(n, int), np.zeros(n))}
+
+    class View:
+        class store:  # noqa: N801 - the one method cell_gaps reads
+            @staticmethod
+            def series(key):
+                return series.get(key)
+
+    common = {"status": "ok", "scene": "paper-s1", "steps": n - 1, "max_tracking_error_m": 0.0,
+              "max_orientation_error_rad": float("nan"), "speed_limit_ratio": 0.5, "min_clearance_m": 1e-3,
+              "sum_H": 1.0}
+    cells = pd.DataFrame([{**common, "method": "qp", "resolved_params": "{}", "key": "flips", "label": "qp"},
+                          {**common, "method": "gpm", "resolved_params": "{}", "key": "none", "label": "gpm"},
+                          {**common, "method": "stepwise", "resolved_params": "{}", "key": "s", "label": "stepwise"}])
+    optima = {"paper-s1": {"max_min_clearance": {"value": 5e-4, "clearance": [0.0] * n, "bound": 0.0},
+                           "least_criterion": {"value": 1.0}}}
+    why = dict(zip(cells.label, cell_gaps(cells, optima, View()).why))
+    assert why["qp"].startswith("NO: leaves q0's branch at sample 1")
+    assert why["gpm"].startswith("NO: its branch is not checked")
+    assert why["stepwise"] == "yes"

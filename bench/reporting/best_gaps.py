@@ -3,9 +3,12 @@ the cells, ``redbench.analysis.best_achievable``): per scene a table, over the s
 distribution of the gaps.
 
 A cell is *comparable* when it is on the manifold (it tracks exactly: max position and orientation error
-≤ ``EXACT_TRACKING_M``, else its configurations are not among the optimum's candidates) and within the step
-limits the optimum obeys (``speed_limit_ratio`` ≤ 1): only then is "best − its min clearance ≥ −bound"
-guaranteed; the others are shown, flagged, never as beating it. Only cells at the scene's own samples are
+≤ ``EXACT_TRACKING_M``, else its configurations are not among the optimum's candidates), on q0's branch of it at
+every sample (the optimum is that branch's: a method that changes branch may pass it) and within the step limits
+the optimum obeys (``speed_limit_ratio`` ≤ 1): only then is "best − its min clearance ≥ −bound" guaranteed; the
+others are shown, flagged, never as beating it. The branch is held by construction by the stepwise method on the
+analytic manifold; for any other cell it is checked on its stored series (``branch_of`` at every sample), and a
+cell without a stored series is flagged "branch not checked". Only cells at the scene's own samples are
 compared (a cell run at its own ``period`` has other samples).
 """
 
@@ -40,10 +43,36 @@ def _number(value) -> float:
     return float("nan") if value is None or pd.isna(value) else float(value)
 
 
-def cell_gaps(cells: pd.DataFrame, optima: dict[str, dict]) -> pd.DataFrame:
+def _off_branch(view, r, manifolds: dict) -> str | None:
+    """Why cell ``r`` is not known to stay on q0's branch (the flag's text), or None where it does: the stepwise
+    method on the analytic manifold holds it by construction; any other cell by ``branch_of`` of its stored
+    configurations."""
+    import json
+
+    params = json.loads(r.resolved_params) if r.resolved_params else {}
+    if r.method == "stepwise" and params.get("manifold", "auto") != "numeric":
+        return None
+    series = view.store.series(r.key) if view is not None else None
+    if series is None:
+        return "NO: its branch is not checked (no series stored; on another branch it may pass the best)"
+    if r.scene not in manifolds:
+        from redbench.problem.catalog import load_problem
+
+        problem = load_problem(r.scene)
+        manifolds[r.scene] = problem.robot.manifold(problem.task_space)
+    manifold = manifolds[r.scene]
+    start = manifold.branch_of(series.q[0])
+    for k, q in enumerate(series.q):
+        if manifold.branch_of(q) != start:
+            return f"NO: leaves q0's branch at sample {k} (the optimum is that branch's; it may pass the best)"
+    return None
+
+
+def cell_gaps(cells: pd.DataFrame, optima: dict[str, dict], view=None) -> pd.DataFrame:
     """Per ok cell of a scene with an optimum, at the scene's samples: ``gap_m`` (best − its min clearance),
-    ``h_ratio`` (its Σ H_v over the best's; NaN where the best is 0), ``comparable`` and ``why`` (the flag)."""
-    rows = []
+    ``h_ratio`` (its Σ H_v over the best's; NaN where the best is 0), ``comparable`` and ``why`` (the flag; the
+    branch read from ``view``'s stored series, module docstring)."""
+    rows, manifolds = [], {}
     for r in cells[cells.status == "ok"].itertuples(index=False):
         best = optima.get(r.scene)
         if best is None:
@@ -58,7 +87,7 @@ def cell_gaps(cells: pd.DataFrame, optima: dict[str, dict]) -> pd.DataFrame:
         elif not speed <= 1 + 1e-9:
             why = f"NO: {speed:.3g} × the speed limit (it may pass the best)"
         else:
-            why = "yes"
+            why = _off_branch(view, r, manifolds) or "yes"
         sum_h = _number(getattr(r, "sum_H", None))
         rows.append({"scene": r.scene, "label": r.label, "min_clearance_m": float(r.min_clearance_m),
                      "gap_m": clear["value"] - float(r.min_clearance_m), "sum_H": sum_h,
@@ -72,7 +101,7 @@ def best_achievable_blocks(view, cells: pd.DataFrame) -> list:
     """Per hand-made scene with a stored optimum: the best achievable min clearance and Σ H_v, the grid and the
     bound, and every method's gap to them; then a summary over those scenes."""
     optima = {s: o for s, o in stored_optima(view).items() if family_of(s) == s and s in set(cells.scene)}
-    gaps = cell_gaps(cells, optima)
+    gaps = cell_gaps(cells, optima, view)
     blocks = []
     for scene in sorted(optima):
         clear, crit = optima[scene]["max_min_clearance"], optima[scene]["least_criterion"]
@@ -89,7 +118,7 @@ def best_achievable_blocks(view, cells: pd.DataFrame) -> list:
             f"{crit['value']:.4g} (grid {crit['grid']}, bound {crit['bound']:.2g}); each method's gap (best − its min "
             "clearance) and its Σ H_v over the best's. The optimum knows the whole path in advance; no method does",
             ["method", "min clearance [mm]", "gap to best [mm]", "Σ H_v", "Σ H_v / best",
-             "comparable (on the manifold, within the step limits)"], rows))
+             "comparable (on the manifold, on q0's branch, within the step limits)"], rows))
     if len(optima) > 1 and not gaps.empty:
         rows = []
         for label, g in sorted(gaps.groupby("label"), key=lambda kv: kv[0]):
@@ -171,7 +200,7 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
     order-statistic interval, the share within 0.1 mm of the best, and a box plot of the gaps; then the paired
     view against ``reference``."""
     optima = {s: o for s, o in stored_optima(view).items() if family_of(s) == family}
-    gaps = cell_gaps(cells, optima)
+    gaps = cell_gaps(cells, optima, view)
     if gaps.empty:
         return []
     rows, data, labels = [], [], []
@@ -179,7 +208,9 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
         comparable = g[g.comparable]
         median, low, high = median_interval(comparable.gap_m.to_numpy()) if len(comparable) else (np.nan,) * 3
         within = int((comparable.gap_m <= AT_BEST_M).sum())
-        beyond = int((comparable.gap_m < -comparable.bound_m - 1e-12).sum())  # must be 0: the optimum's own check
+        # must be 0, the optimum's own check: a cell on the manifold to EXACT_TRACKING_M may be as far off it, so its
+        # clearance may exceed the manifold's optimum by about that (the corrected QP: up to 7e-10 m)
+        beyond = int((comparable.gap_m < -comparable.bound_m - EXACT_TRACKING_M).sum())
         rows.append([label, str(g.scene.nunique()), str(len(comparable)),
                      "–" if median != median else f"{median * 1e3:.3g} [{low * 1e3:.3g}, {high * 1e3:.3g}]",
                      f"{within}/{len(comparable)}" if len(comparable) else "–",
@@ -196,10 +227,12 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
     fig.savefig(out, dpi=100, bbox_inches="tight")
     plt.close(fig)
     return [Table(f"Family {family}: gap to the best achievable min clearance on the instances with an optimum "
-                  "(`redbench best --instances N`); comparable: on the manifold and within the step limits; the "
+                  "(`redbench best --instances N`); comparable: on the manifold, on q0's branch and within the step "
+                  "limits; the "
                   "median gap of the comparable cells with its 95 % order-statistic interval; within 0.1 mm of the "
                   "best; the median gap of all cells (flagged ones included); comparable cells above the best by more "
-                  "than its bound (0 unless the optimum is wrong: a check, not a result)",
+                  "than its bound and the 1 nm a cell may lie off the manifold (0 unless the optimum is wrong: a "
+                  "check, not a result)",
                   ["method", "instances", "comparable", "median gap [mm]", "within 0.1 mm", "median gap, all [mm]",
                    "above the best"], rows),
             Figure(out, f"{family}: gap to the best achievable min clearance per method (symmetric log scale)"),
