@@ -134,14 +134,18 @@ def test_clicking_a_cell_opens_its_plots_with_the_stored_numbers(sites, chromium
                              ".map(r => ({...r}))", [plot, where])
 
     d_min = plotted("distance", quantity="d_min")
-    assert [r["t"] for r in d_min] == list(series.t) and [r["value"] for r in d_min] == list(series.d_min)
-    assert [r["value"] for r in plotted("distance", quantity="clearance")] == list(series.clearance)
+    # lengths are plotted in mm and step times in µs; each record keeps the stored SI value exactly ("stored")
+    assert [r["t"] for r in d_min] == list(series.t) and [r["stored"] for r in d_min] == list(series.d_min)
+    np.testing.assert_allclose([r["value"] for r in d_min], series.d_min * 1e3, rtol=1e-15, atol=0)
+    assert [r["stored"] for r in plotted("distance", quantity="clearance")] == list(series.clearance)
     assert [r["value"] for r in plotted("joints", joint="q2")] == list(series.q[:, 1])
     error = np.linalg.norm(series.end_point - series.target, axis=1)
-    np.testing.assert_allclose([r["value"] for r in plotted("error")], error, rtol=1e-15, atol=0)
+    np.testing.assert_allclose([r["stored"] for r in plotted("error")], error, rtol=1e-15, atol=0)
+    np.testing.assert_allclose([r["value"] for r in plotted("error")], error * 1e3, rtol=1e-15, atol=0)
+    assert page.evaluate("window.explorer.views.error.scale('y').type") == "log"  # errors span decades
     velocity = np.diff(series.q[:, 0]) / np.diff(series.t)
     np.testing.assert_allclose([r["value"] for r in plotted("velocities", joint="q1")], velocity, rtol=1e-12)
-    assert [r["value"] for r in plotted("steps")] == list(series.step_s[1:])
+    assert [r["stored"] for r in plotted("steps")] == list(series.step_s[1:])
     # the 3R's only published limit is its URDF's 10 rad/s: speed over limit, max over joints, at every sample
     speed = np.max(np.abs(np.diff(series.q, axis=0) / np.diff(series.t)[:, None]) / 10.0, axis=1)
     np.testing.assert_allclose([r["value"] for r in plotted("limits", quantity="speed / limit")], speed, rtol=1e-12)
@@ -151,13 +155,14 @@ def test_clicking_a_cell_opens_its_plots_with_the_stored_numbers(sites, chromium
     optima = {o["objective"]: o for o in store.optima() if o["scene"] == "paper-s1"}
     store.close()
     best = plotted("distance", quantity="best achievable clearance")
-    assert [r["value"] for r in best] == list(optima["max_min_clearance"]["clearance"])
+    assert [r["stored"] for r in best] == list(optima["max_min_clearance"]["clearance"])
     assert [r["t"] for r in best] == list(series.t)
     assert [r["value"] for r in plotted("criterion", quantity="least-criterion optimum H_v")] == list(
         optima["least_criterion"]["h"])
     assert [r["value"] for r in plotted("criterion", quantity="H_v")] == list(series.h)
     rules = page.evaluate("window.explorer.views.distance.data('rules').map(r => ({...r}))")
-    assert sorted(r["value"] for r in rules) == pytest.approx([0.04, 0.045])  # r = 40 mm, λ = 45 mm (paper-s1)
+    assert sorted(r["stored"] for r in rules) == pytest.approx([0.04, 0.045])  # r = 40 mm, λ = 45 mm (paper-s1)
+    assert sorted(r["value"] for r in rules) == pytest.approx([40.0, 45.0])  # drawn in mm
     assert messages.errors() == []
 
 
@@ -175,7 +180,7 @@ def test_two_methods_side_by_side_plot_both_stored_series(sites, chromium):
     try:
         for tag, method in (("A: stepwise {}", "stepwise"), ("B: gpm {}", "gpm")):
             d_min = page.evaluate("([tag]) => window.explorer.views.distance.data('values')"
-                                  ".filter(r => r.cell === tag && r.quantity === 'd_min').map(r => r.value)", [tag])
+                                  ".filter(r => r.cell === tag && r.quantity === 'd_min').map(r => r.stored)", [tag])
             assert d_min == list(store.series(cells[method]["key"]).d_min)
             shown = page.locator(f"#cell-metrics tr[data-metric='max_tracking_error_m'] td[data-cell='{tag[0]}']")
             assert float(shown.get_attribute("data-value")) == cells[method]["metrics"]["max_tracking_error_m"]
@@ -226,7 +231,7 @@ def test_a_cell_beside_itself_in_the_baseline_run(sites, chromium):
         stored = store.series(cell[name]["key"])
         store.close()
         d_min = page.evaluate("([tag]) => window.explorer.views.distance.data('values')"
-                              ".filter(r => r.cell === tag && r.quantity === 'd_min').map(r => r.value)", [tag])
+                              ".filter(r => r.cell === tag && r.quantity === 'd_min').map(r => r.stored)", [tag])
         assert d_min == list(stored.d_min)
     assert messages.errors() == []
 

@@ -217,13 +217,17 @@
   function lineSpec(title, records, yTitle, options) {
     const o = options || {};
     const layers = [{
+      // on a log scale an exact 0 has no place: left out of the drawing (the data keeps it)
+      ...(o.scale && o.scale.type === "log" ? { transform: [{ filter: "datum.value > 0" }] } : {}),
       mark: { type: "line", point: records.length <= 200, interpolate: o.interpolate || "linear" },
       encoding: {
         x: { field: o.x || "t", type: "quantitative", title: o.xTitle || "t [s]" },
-        y: { field: "value", type: "quantitative", title: yTitle, axis: { format: o.format || "~g" } },
+        y: { field: "value", type: "quantitative", title: yTitle,
+          axis: o.format || o.scale ? { format: o.format || "~g" } : {}, ...(o.scale ? { scale: o.scale } : {}) },
         color: o.color ? { field: o.color, type: "nominal", title: null } : { value: "#1f77b4" },
         strokeDash: o.dash ? { field: o.dash, type: "nominal", title: null } : { value: [1, 0] },
-        tooltip: [{ field: o.x || "t", type: "quantitative" }, { field: "value", type: "quantitative", format: ".6~g" }],
+        tooltip: [{ field: o.x || "t", type: "quantitative" }, { field: "value", type: "quantitative", format: ".6~g" },
+          { field: "stored", type: "quantitative", title: "stored (SI)", format: ".17~g" }],
       },
     }];
     // the replay's cursor: a vertical rule at the shown sample (data "cursor", set by moveCursors)
@@ -255,6 +259,8 @@
     explorer.views[name] = result.view;
   }
   // one cell's series as plot records, each tagged with the cell ("A" or "B" when two are shown)
+  // a length (m) or angle (rad) as plotted, in mm or mrad, with the stored SI value beside it
+  const milli = (v) => ({ value: v * 1e3, stored: v });
   function seriesRecords(tag, row, s) {
     const n = s.samples, J = s.joints, t = s.t;
     const out = { error: [], orientation: [], distance: [], criterion: [], joints: [], velocities: [], steps: [] };
@@ -264,11 +270,11 @@
         const d = s.end_point[3 * k + i] - s.target[3 * k + i];
         sum += d * d;
       }
-      out.error.push({ cell: tag, t: t[k], value: Math.sqrt(sum) });
-      if (s.orientation_error) out.orientation.push({ cell: tag, t: t[k], value: s.orientation_error[k] });
-      out.distance.push({ cell: tag, t: t[k], quantity: "d_min", value: s.d_min[k] });
-      out.distance.push({ cell: tag, t: t[k], quantity: "clearance", value: s.clearance[k] });
-      out.criterion.push({ cell: tag, t: t[k], quantity: "H_v", value: s.h[k] });
+      out.error.push({ cell: tag, t: t[k], ...milli(Math.sqrt(sum)) });
+      if (s.orientation_error) out.orientation.push({ cell: tag, t: t[k], ...milli(s.orientation_error[k]) });
+      out.distance.push({ cell: tag, t: t[k], quantity: "d_min", ...milli(s.d_min[k]) });
+      out.distance.push({ cell: tag, t: t[k], quantity: "clearance", ...milli(s.clearance[k]) });
+      out.criterion.push({ cell: tag, t: t[k], quantity: "H_v", value: s.h[k], stored: s.h[k] });
       for (let j = 0; j < J; j++) out.joints.push({ cell: tag, t: t[k], joint: `q${j + 1}`, value: s.q[J * k + j] });
       if (k + 1 < n) {
         for (let j = 0; j < J; j++) {
@@ -276,7 +282,7 @@
             value: (s.q[J * (k + 1) + j] - s.q[J * k + j]) / (t[k + 1] - t[k]) });
         }
       }
-      if (k >= 1) out.steps.push({ cell: tag, step: k, value: s.step_s[k] });
+      if (k >= 1) out.steps.push({ cell: tag, step: k, value: s.step_s[k] * 1e6, stored: s.step_s[k] });
     }
     return out;
   }
@@ -323,13 +329,20 @@
     const several = (field) => (two ? { color: field, dash: "cell" } : { color: field });
     const marks = D.scenes[entries[0].row[col.scene]] || {};
     const rules = [];
-    if (typeof marks.lambda_m === "number") rules.push({ value: marks.lambda_m, label: `λ = ${fmt(marks.lambda_m)} m` });
-    if (typeof marks.r_m === "number") {
-      rules.push({ value: marks.r_m, label: marks.dmin === "centre" ? `r = ${fmt(marks.r_m)} m` : "r = 0 (surface d_min)" });
+    if (typeof marks.lambda_m === "number") {
+      rules.push({ ...milli(marks.lambda_m), label: `λ = ${fmt(marks.lambda_m * 1e3)} mm` });
     }
-    const plots = [["error", lineSpec("task error ‖p − x‖ (harness FK to the path)", all("error"), "error [m]", single)]];
+    if (typeof marks.r_m === "number") {
+      rules.push({ ...milli(marks.r_m),
+        label: marks.dmin === "centre" ? `r = ${fmt(marks.r_m * 1e3)} mm` : "r = 0 (surface d_min)" });
+    }
+    // errors span decades (1e-13 to 1 mm): a log scale (an exact 0, as at q0, has no place on it and is not drawn)
+    const decades = { type: "log" };
+    const plots = [["error", lineSpec("task error ‖p − x‖ (harness FK to the path; log scale, exact zeros not drawn)",
+      all("error"), "error [mm]", { ...single, scale: decades })]];
     if (all("orientation").length) {
-      plots.push(["orientation", lineSpec("orientation error ‖log3(R_dᵀR)‖", all("orientation"), "error [rad]", single)]);
+      plots.push(["orientation", lineSpec("orientation error ‖log3(R_dᵀR)‖ (log scale, exact zeros not drawn)", all("orientation"),
+        "error [mrad]", { ...single, scale: decades })]);
     }
     // the best achievable (redbench best) at the scene's own samples, beside the first cell's series
     const best = marks.best;
@@ -338,13 +351,14 @@
     const distance = all("distance"), criterion = all("criterion");
     if (bestShown) {
       for (let k = 0; k < first.samples; k++) {
-        distance.push({ cell: "best", t: first.t[k], quantity: "best achievable clearance", value: best.clearance[k] });
-        criterion.push({ cell: "best", t: first.t[k], quantity: "least-criterion optimum H_v", value: best.h[k] });
+        distance.push({ cell: "best", t: first.t[k], quantity: "best achievable clearance", ...milli(best.clearance[k]) });
+        criterion.push({ cell: "best", t: first.t[k], quantity: "least-criterion optimum H_v", value: best.h[k],
+          stored: best.h[k] });
       }
     }
     plots.push(["distance", lineSpec("d_min (criterion) and clearance (coal), λ and r marked" +
       (bestShown ? "; the best achievable clearance (dynamic programming, knows the whole path)" : ""), distance,
-      "distance [m]", { ...several("quantity"), rules })]);
+      "distance [mm]", { ...several("quantity"), rules })]);
     plots.push(["criterion", lineSpec("H_v (Eq. 5)" + (bestShown ? "; the least-criterion optimum's" : ""), criterion,
       "H_v", bestShown ? several("quantity") : single)]);
     plots.push(["joints", lineSpec("joint positions", all("joints"), "q [rad or m]", several("joint"))]);
@@ -356,7 +370,7 @@
         "joints; above 1: not executable as timed)", limitRows, "ratio to the limit",
         { ...several("quantity"), rules: [{ value: 1, label: "limit" }], interpolate: "step-after" })]);
     }
-    plots.push(["steps", lineSpec("time per step (the method's own step, stored)", all("steps"), "step time [s]",
+    plots.push(["steps", lineSpec("time per step (the method's own step, stored)", all("steps"), "step time [µs]",
       { ...single, x: "step", xTitle: "step", format: "~s" })]);
     const replayBox = el("div", { id: "cell-replay" });
     box.append(replayBox);
