@@ -177,8 +177,12 @@ class QPIK(VelocityMethod):
         if self.p["solver"] == "osqp":
             self.osqp = PersistentOSQP(n, len(problem.distance_model.pair_offsets), self.settings)
 
+    def _sub_step_count(self, dt: float) -> int:
+        """n = ⌈dt/substep⌉ (at least 1): the fixed rule's sub-steps for a sample of dt (s)."""
+        return max(1, math.ceil(dt / self.p["substep"] - 1e-9))
+
     def step(self, target, t: float, dt: float) -> np.ndarray:
-        n = max(1, math.ceil(dt / self.p["substep"] - 1e-9))
+        n = self._sub_step_count(dt)
         if n > 1 and self.p["substep_rule"] == "corrected":
             return self.corrected_step(target, t, dt)
         return self._sub_steps(target, t, dt, n)
@@ -205,16 +209,17 @@ class QPIK(VelocityMethod):
         except MethodFailure:
             return self._fixed_from(q_start, warm_start, previous, target, t, dt)
         self.previous_target = target
-        for _ in range(CORRECTIONS + 1):
+
+        def bound_met(d: np.ndarray, near: np.ndarray) -> bool:
+            return bool(np.all(d[near] >= allowed[near] - ALLOWED_SLACK))
+
+        for _ in range(CORRECTIONS):
             q = self.q
             error = task_error(self.problem, q, target, self.data)
             d = self.evaluator.raw_distances(q)
             near = np.flatnonzero(d < d_influence)
-            if np.all(d[near] >= allowed[near] - ALLOWED_SLACK) and (
-                    np.max(np.abs(error)) <= CORRECTED_TASK_TOL or _ == CORRECTIONS):
+            if bound_met(d, near) and np.max(np.abs(error)) <= CORRECTED_TASK_TOL:
                 return self.q.copy()
-            if _ == CORRECTIONS:  # the damper's bound not met after the corrections: the fixed sub-steps instead
-                return self._fixed_from(q_start, warm_start, previous, target, t, dt)
             J = self.robot.task_jacobian(q, self.task_space, self.data)
             moved = q - q_start
             lb = np.maximum(-self.v_max * dt - moved, self.q_lower - q)
@@ -225,18 +230,19 @@ class QPIK(VelocityMethod):
                 h = (d[near] - allowed[near]) / dt
             # solved for the rate Δq/dt (rad/s), the velocity step's scale: the solvers' tolerances then mean the same
             rate = self._solve(J.T @ J + self.damping, -J.T @ error / dt, G, h, lb / dt, ub / dt, np.zeros(len(q)))
-            if rate is None:  # no correction within the bounds
-                if np.all(d[near] >= allowed[near] - ALLOWED_SLACK):
-                    return self.q.copy()  # the configuration reached stands
-                return self._fixed_from(q_start, warm_start, previous, target, t, dt)
+            if rate is None:
+                break  # no correction within the bounds: the configuration reached is judged as it is
             self.q = self.clip(q + rate * dt)
-        return self.q.copy()
+        d = self.evaluator.raw_distances(self.q)
+        if bound_met(d, np.flatnonzero(d < d_influence)):
+            return self.q.copy()
+        return self._fixed_from(q_start, warm_start, previous, target, t, dt)  # the damper's bound not met
 
     def _fixed_from(self, q_start, warm_start, previous, target, t: float, dt: float) -> np.ndarray:
         """The sample again from its start with the fixed sub-steps (the corrected rule's fallback)."""
         self.q, self.warm, self.previous_target = q_start.copy(), warm_start.copy(), previous
         self.fallbacks += 1
-        return self._sub_steps(target, t, dt, max(1, math.ceil(dt / self.p["substep"] - 1e-9)))
+        return self._sub_steps(target, t, dt, self._sub_step_count(dt))
 
     def _solve(self, P, c, G, h, lb, ub, warm) -> np.ndarray | None:
         """The QP ``min ½xᵀPx + cᵀx`` s.t. ``Gx ≤ h`` (rows of G may be None), ``lb ≤ x ≤ ub`` with the chosen

@@ -101,14 +101,13 @@ class StepwiseSelfMotion(Method):
         self.analytic = analytic if self.p["manifold"] != "numeric" else None
         self.numeric = None if self.analytic else NumericManifold(problem)
         self.branch = self.analytic.branch_of(q0) if self.analytic else None
-        # θs: the analytic manifold's coordinate (a joint's value, or the iiwa's arm angle), else the joints self.s
-        self.r = self_motion_dimension(self.analytic) if self.analytic is not None else len(self.s)
+        # θs: the analytic manifold's coordinate (a joint's value, or the iiwa's arm angle), else the numeric
+        # manifold's joints self.s
+        manifold = self.analytic if self.analytic is not None else self.numeric
+        self.r = self_motion_dimension(manifold)
         if self.r == 1:
-            self.bounds = (self_motion_bounds(self.analytic, self.robot.q_lower, self.robot.q_upper)
-                           if self.analytic is not None
-                           else (float(self.robot.q_lower[self.s[0]]), float(self.robot.q_upper[self.s[0]])))
-        self.theta = (self_motion_coordinate(self.analytic, q0) if self.analytic is not None
-                      else np.asarray(q0, float)[self.s])
+            self.bounds = self_motion_bounds(manifold, self.robot.q_lower, self.robot.q_upper)
+        self.theta = self_motion_coordinate(manifold, q0)
         if self.analytic is not None:
             start = self.analytic.configuration(problem.target(problem.path.start), self.theta,
                                                 self.branch, near=np.asarray(q0)).q

@@ -401,7 +401,8 @@ def jacobian_tangent(model: pin.Model, data: pin.Data, frame_id: int, q: np.ndar
 
 class SearchedPoseManifold:
     """Base of a 1-D ``pose`` manifold with a closed-form ``configuration`` (written by the subclass)
-    whose feasible set has no closed form: ``feasible_interval`` by :func:`search_interval`, ``branch_of``
+    whose feasible set has no closed form: ``feasible_interval`` by :func:`search_interval` (over
+    :func:`self_motion_bounds`: the joint's limits, or a subclass's ``coordinate_bounds``), ``branch_of``
     by solving every branch at q's own pose, ``tangent`` from the Jacobian (:func:`jacobian_tangent`).
     Subclasses set ``self_motion`` (one index) and ``branches``."""
 
@@ -420,23 +421,13 @@ class SearchedPoseManifold:
                       near: np.ndarray | None = None) -> ManifoldPoint:
         raise NotImplementedError
 
-    def coordinate(self, q: np.ndarray) -> np.ndarray:
-        """θs of configuration q (1,): here the self-motion joint's value; a manifold whose θs is not a joint
-        (the iiwa's arm angle) overrides it."""
-        return np.asarray(q, float)[list(self.self_motion)]
-
-    def coordinate_bounds(self) -> tuple[float, float]:
-        """The range θs is searched over (rad or m): the self-motion joint's limits."""
-        s = self.self_motion[0]
-        return float(self.lower[s]), float(self.upper[s])
-
     def feasible_interval(self, target: pin.SE3, near: float | None = None,
                           branch: int | None = None) -> Interval | None:
         """The piece of θs around ``near`` (default: mid-range) where ``branch`` (None: any) has a solution: the
         piece containing ``near``, else the nearest, from :func:`scanned_pieces` where the subclass vectorises
         ``configurations``, else by :func:`search_interval`."""
         branches = self.branches if branch is None else (branch,)
-        low, high = self.coordinate_bounds()
+        low, high = self_motion_bounds(self, self.lower, self.upper)
         start = 0.5 * (low + high) if near is None else near
         if getattr(self, "configurations", None) is not None:
             pieces = scanned_pieces(lambda thetas, b: self.configurations(target, thetas, b),
@@ -456,7 +447,7 @@ class SearchedPoseManifold:
         where q is covered)."""
         pin.framesForwardKinematics(self.model, self.data, q)
         pose = self.data.oMf[self.frame_id]
-        theta = self.coordinate(q)
+        theta = self_motion_coordinate(self, q)
         distances = []
         for b in self.branches:
             solution = self.configuration(pose, theta, b, near=q).q

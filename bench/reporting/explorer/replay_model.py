@@ -13,7 +13,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+X, Y, Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
+# Pinocchio's joint models the page draws: kind (R revolute, P prismatic) and axis (None: the model's own)
+JOINT_KINDS = {"JointModelRX": ("R", X), "JointModelRY": ("R", Y), "JointModelRZ": ("R", Z),
+               "JointModelRevoluteUnaligned": ("R", None), "JointModelPX": ("P", X), "JointModelPY": ("P", Y),
+               "JointModelPZ": ("P", Z), "JointModelPrismaticUnaligned": ("P", None)}
 
 
 def _placement(se3: pin.SE3) -> dict:
@@ -24,16 +28,11 @@ def _joint(model: pin.Model, j: int) -> dict | str:
     """Joint j as the page draws it, or why it cannot."""
     joint = model.joints[j]
     name = joint.shortname()
-    kind = {"JointModelR": "R", "JointModelP": "P"}.get(name[:11])
-    if kind is None or joint.nq != 1:
+    if name not in JOINT_KINDS:
         return f"joint {model.names[j]!r} is a {name}, which the replay does not draw"
-    tail = name[11:]
-    if tail in AXES:
-        axis = AXES[tail]
-    elif tail == "evoluteUnaligned" or tail == "rismaticUnaligned":
+    kind, axis = JOINT_KINDS[name]
+    if axis is None:
         axis = tuple(float(a) for a in np.asarray(joint.extract().axis))
-    else:
-        return f"joint {model.names[j]!r} is a {name}, which the replay does not draw"
     return {"parent": int(model.parents[j]), "placement": _placement(model.jointPlacements[j]), "kind": kind,
             "axis": list(axis), "q": int(model.idx_qs[j])}
 
