@@ -37,7 +37,8 @@ def test_each_floor_follows_its_methods_trajectory(scene, method):
     np.testing.assert_allclose(floor_trajectory(inputs, floor), reference, rtol=0, atol=1e-9)
 
 
-LEAN_MAY_IMPORT = {"__future__", "math", "dataclasses", "typing", "numpy", "pinocchio", "coal", "qpsolvers"}
+LEAN_MAY_IMPORT = {"__future__", "ctypes", "math", "dataclasses", "typing", "numpy", "pinocchio", "coal", "qpsolvers",
+                   "daqp"}
 
 
 def test_lean_floors_import_only_the_libraries():

@@ -1,7 +1,7 @@
 """Which lean floor (``lean/floors.py``) stands for a configured built-in method, and where it can run.
 
 A floor does its method's work with nothing of the suite around it: it reads the problem as plain
-data (``plain.lean_inputs``) and calls only Pinocchio, coal, numpy, math and qpsolvers. ``redbench
+data (``plain.lean_inputs``) and calls only Pinocchio, coal, numpy, math, qpsolvers and daqp. ``redbench
 perf`` checks that its trajectory equals the method's to 1e-9 before timing it, so method / floor
 measures the framework, not the algorithm.
 """

@@ -1,4 +1,4 @@
-"""Lean floors written on the libraries alone: Pinocchio, coal, numpy, math and qpsolvers.
+"""Lean floors written on the libraries alone: Pinocchio, coal, numpy, math, qpsolvers and daqp.
 
 A floor here receives one :class:`inputs.LeanInputs` (plain arrays and the library's own model
 objects, filled by ``redbench.perf.plain.lean_inputs``) and calls nothing of the suite: no robot,

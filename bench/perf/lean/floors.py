@@ -7,6 +7,7 @@ A floor steps like a method: ``reset(inputs)``, then ``step(target, dt)`` per sa
 
 from __future__ import annotations
 
+import ctypes
 import math
 
 import numpy as np
@@ -250,8 +251,18 @@ class QPFloor:
             h = min(self.xi, (self.d_i - self.d_s) / dt) * (d[active] - self.d_s) / (self.d_i - self.d_s)
         lb = np.maximum(-self.v_max, (arm.q_lower - q) / dt)
         ub = np.minimum(self.v_max, (arm.q_upper - q) / dt)
-        v = qpsolvers.solve_qp(J.T @ J + self.eps * self.eye, -J.T @ xdot, G, h, lb=lb, ub=ub, solver=self.solver,
-                               initvals=self.warm)
+        P, c = J.T @ J + self.eps * self.eye, -J.T @ xdot
+        if self.solver == "daqp":  # as the method: daqp itself, its bounds first, then G's rows
+            import daqp
+
+            rows = 0 if G is None else len(G)
+            upper = np.concatenate([ub, h]) if rows else ub
+            lower = np.concatenate([lb, np.full(rows, -1e30)]) if rows else lb
+            v, _, flag, _ = daqp.solve(P, c, G if rows else np.zeros((0, len(c))), upper, lower,
+                                       np.zeros(len(upper), dtype=ctypes.c_int), primal_start=self.warm)
+            v = v if flag > 0 else None
+        else:
+            v = qpsolvers.solve_qp(P, c, G, h, lb=lb, ub=ub, solver=self.solver, initvals=self.warm)
         if v is None:
             raise RuntimeError("QP found no solution")
         self.warm = v
