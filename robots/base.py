@@ -148,6 +148,9 @@ class Robot:
         planar: True for robots that move in the world x-y plane.
         draw_frames: frames whose origins, joined in order, draw the robot as a polyline.
         urdf_path: the URDF the model was loaded from.
+        visual_source: a URDF or MJCF whose visual geometry the explorer's replay draws on this model's frames
+            of the same names (``robots/visual.py``); "" for the file at ``urdf_path``.
+        package_dirs: where that file's ``package://`` paths are looked for first.
     """
 
     name: str
@@ -160,6 +163,8 @@ class Robot:
     planar: bool = False
     draw_frames: tuple[str, ...] = ()
     urdf_path: str = ""
+    visual_source: str = ""
+    package_dirs: tuple[str, ...] = ()
     limits: object = None  # JointLimits (robots/limits.py): published velocity, acceleration, jerk maxima
     origin: str = ""  # a robot plugin's distribution, version and code digest (keys its cells); "" for the suite's
 

@@ -81,7 +81,8 @@ def build_inline(source: RobotSource) -> Robot:
     joints = [model.names[j] for j in range(1, model.njoints)]
     return Robot(name=source.name, model=model, collision_model=geometry, task_frame=source.task_frame,
                  task_spaces=source.task_spaces, self_motion_joints=dict(source.self_motion), manifolds={},
-                 planar=False, draw_frames=(*joints, source.task_frame), urdf_path=path)
+                 planar=False, draw_frames=(*joints, source.task_frame), urdf_path=path,
+                 package_dirs=tuple(str(d) for d in source.package_dirs))
 
 
 class RobotSourceError(Exception):

@@ -126,4 +126,14 @@ def build() -> Robot:
         draw_frames=("carriage", "base_link", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
                      "wrist_2_joint", "wrist_3_joint", "tool0"),
         urdf_path=str(URDF),
+        visual_source=ur5_visual_source(),
     )
+
+
+def ur5_visual_source() -> str:
+    """example-robot-data's UR5 URDF, whose link meshes the replay draws on the rail's arm (the links have the
+    same names and, the joints being copied from it, the same frames)."""
+    from example_robot_data.robots_loader import getModelPath
+
+    relative = "ur_description/urdf/ur5_robot.urdf"
+    return str(Path(getModelPath(relative)) / relative)

@@ -98,33 +98,35 @@ def metrics_meta() -> list[dict]:
     return [{"name": m, "unit": metric_unit(m), **metric_display(m)} for m in METRIC_COLUMNS]
 
 
-def _joint_limits(spec) -> dict[str, list[float]]:
-    """The joint limits the harness judged the scene's cells by (the robot's, tightened by the scene), per kind
+def _joint_limits(spec, robot) -> dict[str, list[float]]:
+    """The joint limits the harness judged the scene's cells by (``robot``'s, tightened by the scene), per kind
     given: velocity, acceleration, jerk (SI)."""
     from redbench.problem.problem import scene_limits
-    from redbench.robots import load_robot
 
-    limits = scene_limits(spec, load_robot(spec.robot))
+    limits = scene_limits(spec, robot)
     return {kind: limits.of(kind).tolist() for kind in ("velocity", "acceleration", "jerk")
             if limits.of(kind) is not None}
 
 
-def _replay(scene: str) -> dict:
-    """The scene as the 3-D replay draws it (``replay_model``), or why it cannot be drawn."""
+def _marks(scene: str, spec, visuals=None) -> dict:
+    """The joint limits (``_joint_limits``) and what the 3-D replay draws (``replay_model``, with ``visuals`` the
+    robot's visual meshes) of ``scene``, its robot as the scene builds it (a registered robot, a plugin's or an
+    inline ``[robot]`` table); where the scene no longer loads, no limits and the replay says why."""
     from redbench.problem.catalog import load_problem
     from redbench.reporting.explorer.replay_model import replay_model
 
     try:
-        return replay_model(load_problem(scene))
+        problem = load_problem(scene)
     except RedbenchError as exc:
-        return {"reason": f"the scene no longer loads: {str(exc).splitlines()[0]}"}
+        return {"limits": {}, "replay": {"reason": f"the scene no longer loads: {str(exc).splitlines()[0]}"}}
+    return {"limits": _joint_limits(spec, problem.robot), "replay": replay_model(problem, visuals)}
 
 
-def scene_facts(scenes: list[str], with_marks: set[str]) -> dict[str, dict]:
+def scene_facts(scenes: list[str], with_marks: set[str], visuals=None) -> dict[str, dict]:
     """Per scene: its robot, and for the scenes in ``with_marks`` (those with a stored series) the
     criterion threshold λ (m) and the collision boundary r of ``d_min`` (m: the largest obstacle
     radius where ``d_min`` is measured from obstacle centres, 0 where from surfaces), the joint limits
-    (``_joint_limits``) and what the 3-D replay draws (``_replay``), read from the scene or family file as it
+    and what the 3-D replay draws (``_marks``), read from the scene or family file as it
     is now. A file that has gone or no longer
     reads gives ``robot: null``."""
     from redbench.problem.catalog import read_any_scene as read_scene
@@ -141,7 +143,7 @@ def scene_facts(scenes: list[str], with_marks: set[str]) -> dict[str, dict]:
                 facts["robot"] = spec.robot
                 radius = max((o.centre_offset for o in spec.obstacles if o.criterion), default=0.0)
                 facts.update(lambda_m=spec.criterion.lam, r_m=radius if spec.criterion.dmin == "centre" else 0.0,
-                             dmin=spec.criterion.dmin, limits=_joint_limits(spec), replay=_replay(scene))
+                             dmin=spec.criterion.dmin, **_marks(scene, spec, visuals))
             elif family != scene:
                 if family not in robots:
                     robots[family] = load_family(resolve_family_path(family)).robot
@@ -154,13 +156,14 @@ def scene_facts(scenes: list[str], with_marks: set[str]) -> dict[str, dict]:
     return out
 
 
-def cells_payload(view: ResultsView) -> tuple[dict, list[tuple[int, str]]]:
-    """The cell table and run facts; and (id, key) of every cell with a stored series."""
+def cells_payload(view: ResultsView, visuals=None) -> tuple[dict, list[tuple[int, str]]]:
+    """The cell table and run facts; and (id, key) of every cell with a stored series. ``visuals`` (a
+    ``replay_meshes.VisualMeshes``) collects the robots' visual meshes for the replay."""
     cells = view.cells
     keys_with_series = view.store.series_keys()
     scenes = sorted(cells.scene.unique()) if not cells.empty else []
     marked = set(cells.scene[cells.key.isin(keys_with_series)]) if not cells.empty else set()
-    facts = scene_facts(scenes, marked)
+    facts = scene_facts(scenes, marked, visuals)
     for scene, best in stored_optima(view).items():  # the best achievable, drawn beside a cell's own series
         if scene in facts and scene in marked:
             facts[scene]["best"] = {"clearance": best["max_min_clearance"]["clearance"].tolist(),

@@ -20,7 +20,8 @@ JOINT_KINDS = {"JointModelRX": ("R", X), "JointModelRY": ("R", Y), "JointModelRZ
                "JointModelPZ": ("P", Z), "JointModelPrismaticUnaligned": ("P", None)}
 
 
-def _placement(se3: pin.SE3) -> dict:
+def placement(se3: pin.SE3) -> dict:
+    """An SE3 as the page reads it: ``R`` (9 numbers, row-major) and ``p`` (3, m)."""
     return {"R": np.asarray(se3.rotation).ravel().tolist(), "p": np.asarray(se3.translation).tolist()}
 
 
@@ -33,11 +34,11 @@ def _joint(model: pin.Model, j: int) -> dict | str:
     kind, axis = JOINT_KINDS[name]
     if axis is None:
         axis = tuple(float(a) for a in np.asarray(joint.extract().axis))
-    return {"parent": int(model.parents[j]), "placement": _placement(model.jointPlacements[j]), "kind": kind,
+    return {"parent": int(model.parents[j]), "placement": placement(model.jointPlacements[j]), "kind": kind,
             "axis": list(axis), "q": int(model.idx_qs[j])}
 
 
-def _shape(geometry) -> dict | None:
+def geometry_shape(geometry) -> dict | None:
     """A coal shape as the page draws it (SI), or None for one it does not (meshes, half-spaces)."""
     import coal
 
@@ -52,9 +53,11 @@ def _shape(geometry) -> dict | None:
     return None
 
 
-def replay_model(problem) -> dict:
+def replay_model(problem, visuals=None) -> dict:
     """The scene of ``problem`` for the replay: ``joints``, ``geometries`` (name, joint, placement, shape,
-    obstacle), ``planar``; or ``{"reason": ...}`` where a joint cannot be drawn."""
+    obstacle), ``planar``, and with ``visuals`` (a ``replay_meshes.VisualMeshes``) ``visual``, the id of the
+    robot's visual meshes file (None where it has none); or ``{"reason": ...}`` where a joint cannot be
+    drawn."""
     robot = problem.robot
     model = robot.model
     joints = []
@@ -66,9 +69,12 @@ def replay_model(problem) -> dict:
     geometry = problem.distance_model.geometry
     geometries = []
     for g in geometry.geometryObjects:
-        shape = _shape(g.geometry)
+        shape = geometry_shape(g.geometry)
         if shape is None:
             continue
-        geometries.append({"name": g.name, "joint": int(g.parentJoint), "placement": _placement(g.placement),
+        geometries.append({"name": g.name, "joint": int(g.parentJoint), "placement": placement(g.placement),
                            "shape": shape, "obstacle": g.name.startswith("obstacle:")})
-    return {"planar": bool(robot.planar), "joints": joints, "geometries": geometries}
+    out = {"planar": bool(robot.planar), "joints": joints, "geometries": geometries}
+    if visuals is not None:
+        out["visual"] = visuals.id_of(robot)
+    return out

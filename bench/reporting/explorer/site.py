@@ -10,6 +10,8 @@ Layout of ``SITE`` (default ``DIR/explore``)::
     data/series/<id>.js   REDBENCH_SERIES("series/<id>", {series}): one cell's stored series, loaded when opened
     data/baseline/<id>.js REDBENCH_SERIES("baseline/<id>", {cell, series}): with ``--baseline``, the
                           baseline store's cell matched to cell <id> (its metrics, and its series or null)
+    data/visual/<id>.js   REDBENCH_SERIES("visual/<id>", {...}): a robot's visual meshes (``replay_meshes``),
+                          loaded when a replay of one of its scenes opens
 
 Data files are JavaScript, not JSON fetched by the page: a browser reads a ``<script src>`` from a
 ``file://`` page, where ``fetch`` is refused. The site is built in a new folder next to ``SITE`` and
@@ -27,6 +29,7 @@ from pathlib import Path
 
 from redbench.errors import RedbenchError
 from redbench.reporting.explorer.payload import baseline_cells, cells_payload, comparison_payload, series_payload
+from redbench.reporting.explorer.replay_meshes import VisualMeshes
 from redbench.reporting.results_view import ResultsView
 from redbench.running.store import Store
 
@@ -75,7 +78,8 @@ def build_site(directory: str | Path, out: str | Path | None = None, baseline: s
     view = ResultsView(directory)
     before = None
     try:
-        payload, with_series = cells_payload(view)
+        visuals = VisualMeshes()
+        payload, with_series = cells_payload(view, visuals)
         report = directory / "report.html"
         payload["links"] = {"report": os.path.relpath(report, out) if report.is_file() else None}
         compare = comparison_payload(Path(baseline), directory, threshold) if baseline else None
@@ -88,6 +92,7 @@ def build_site(directory: str | Path, out: str | Path | None = None, baseline: s
             (build / "assets").mkdir()
             (build / "data" / "series").mkdir(parents=True)
             (build / "data" / "baseline").mkdir()
+            (build / "data" / "visual").mkdir()
             folder = resources.files("redbench.reporting.explorer") / "assets"
             for name in ASSETS:
                 target = build / (name if name == "index.html" else f"assets/{name}")
@@ -95,6 +100,8 @@ def build_site(directory: str | Path, out: str | Path | None = None, baseline: s
             (build / "assets" / "vega.js").write_text(vega_bundle())
             (build / "data" / "cells.js").write_text(script_data("REDBENCH", payload))
             (build / "data" / "compare.js").write_text(script_data("REDBENCH_COMPARE", compare))
+            for file_id, meshes in visuals.files.items():
+                _write_series(build, f"visual/{file_id}", meshes)
             for cell_id, key in with_series:
                 _write_series(build, f"series/{cell_id}", {"series": series_payload(view.store.series(key))})
             for cell_id, cell in matched:

@@ -376,7 +376,11 @@
     box.append(replayBox);
     for (const [name, spec] of plots) await plot(box, name, spec);
     if (window.redbenchReplay) {
-      window.redbenchReplay.show(replayBox, marks.replay, entries, moveCursors);
+      // the robot's visual meshes (data/visual/ID.js), where its model file has them; without the file, the
+      // replay draws the collision geometry alone
+      const visualId = marks.replay && marks.replay.visual;
+      const visual = visualId ? await loadSeries(`visual/${visualId}`).catch(() => null) : null;
+      window.redbenchReplay.show(replayBox, marks.replay, entries, moveCursors, visual);
     } else {
       replayBox.append(el("p", { class: "replay-note" }, "The 3-D replay's script did not load; the plots are unaffected."));
     }

@@ -1,6 +1,8 @@
 // redbench explorer: the 3-D replay of a cell (three.js, assets/three.js). The configurations are the stored
 // series; each link is placed by forward kinematics written out here from the robot's Pinocchio model (its joint
-// tree: parent, placement, axis), so the drawing is what the harness measured, not a rerun. Planar robots are
+// tree: parent, placement, axis), so the drawing is what the harness measured, not a rerun. The robot is drawn
+// with its model file's visual meshes where it has them (data/visual/ID.js, reduced for the page), its collision
+// geometry (what every distance is measured on) a layer to tick on. Planar robots are
 // drawn in their plane (seen from above). tests/test_replay.py reads the placements back from the scene graph and
 // compares them with Pinocchio's.
 (function () {
@@ -71,9 +73,41 @@
     return mesh;
   }
 
+  // a base64 string of little-endian numbers as a typed array (Uint16Array or Uint32Array)
+  function decode(b64, Kind) {
+    const bin = atob(b64);
+    const bytes = new Uint8Array(bin.length);
+    for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+    return new Kind(bytes.buffer);
+  }
+  // the visual meshes (data/visual/ID.js, replay_meshes.py) as three.js geometries, one per mesh: vertices
+  // quantised to 16 bits over the mesh's box [lo, hi], drawn at lo + u (hi − lo) / 65535
+  function visualGeometries(THREE, visual) {
+    return visual.meshes.map((m) => {
+      const quantised = decode(m.positions, Uint16Array);
+      const positions = new Float32Array(quantised.length);
+      for (let i = 0; i < quantised.length; i++) {
+        const axis = i % 3;
+        positions[i] = m.lo[axis] + quantised[i] * (m.hi[axis] - m.lo[axis]) / 65535;
+      }
+      const geometry = new THREE.BufferGeometry();
+      geometry.setAttribute("position", new THREE.BufferAttribute(positions, 3));
+      geometry.setIndex(new THREE.BufferAttribute(decode(m.indices, m.index_bytes === 4 ? Uint32Array : Uint16Array), 1));
+      geometry.computeVertexNormals();
+      return geometry;
+    });
+  }
+  // a mesh colour from the model file, made visible on the white page (near-white drawn light grey)
+  function visualColour(THREE, rgba) {
+    const [r, g, b] = rgba || [0.7, 0.7, 0.7];
+    const light = 0.299 * r + 0.587 * g + 0.114 * b;
+    return light > 0.85 ? new THREE.Color(0.78, 0.78, 0.8) : new THREE.Color(r, g, b);
+  }
+
   // the replay of ``entries`` ({tag, s}: decoded series; the second drawn as a ghost) of one scene's ``model``
-  // in ``container``; ``onSample(k)`` is called whenever the shown sample changes (the plots' cursors)
-  replay.show = function (container, model, entries, onSample) {
+  // in ``container``; ``onSample(k)`` is called whenever the shown sample changes (the plots' cursors);
+  // ``visual`` the robot's visual meshes (or null: its collision geometry alone is drawn)
+  replay.show = function (container, model, entries, onSample, visual) {
     replay.stop();
     const note = document.createElement("p");
     note.className = "replay-note";
@@ -89,8 +123,12 @@
     const THREE = window.THREE;
     const first = entries[0].s;
     const n = first.samples;
-    note.textContent = "3-D replay of the stored configurations: the robot's collision geometry, the obstacles, " +
-      "the path (grey) and the task frame's trace (blue)" + (entries.length > 1 ? "; B as a ghost." : ".") +
+    const meshes = visual && visual.geometries.length ? visual : null;
+    const drawnTriangles = meshes ? meshes.meshes.reduce((sum, m) => sum + m.triangles, 0) : 0;
+    note.textContent = "3-D replay of the stored configurations: the robot " +
+      (meshes ? `(its visual meshes from ${meshes.source}, ${drawnTriangles} triangles; tick "collision geometry" ` +
+        "for what the distances are measured on)" : "(its collision geometry)") +
+      ", the obstacles, the path (grey) and the task frame's trace (blue)" + (entries.length > 1 ? "; B as a ghost." : ".") +
       (model.planar ? " A planar robot, seen from above." : " Drag to turn the view, scroll to zoom.");
     const canvas = document.createElement("canvas");
     canvas.id = "replay-canvas";
@@ -112,6 +150,19 @@
     const label = document.createElement("span");
     label.id = "replay-time";
     controls.append(play, slider, label);
+    const toggles = {};
+    if (meshes) {
+      for (const [key, text, on] of [["visual", "visual meshes", true], ["collision", "collision geometry", false]]) {
+        const box = document.createElement("input");
+        box.type = "checkbox";
+        box.id = `replay-${key}`;
+        box.checked = on;
+        const tag = document.createElement("label");
+        tag.append(box, " " + text);
+        controls.append(tag);
+        toggles[key] = box;
+      }
+    }
     container.append(controls);
 
     const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
@@ -140,21 +191,45 @@
       group.name = g.name;
       scene.add(group);
     }
-    // per cell drawn: one group per robot geometry, placed at every sample by jointPlacements
+    // per cell drawn: one group per robot geometry (and per visual geometry), placed at every sample by
+    // jointPlacements
+    const visualShapes = meshes ? visualGeometries(THREE, meshes) : [];
+    const ghostVisual = new THREE.MeshLambertMaterial({ color: 0xe07020, transparent: true, opacity: 0.3, depthWrite: false });
+    const overlay = new THREE.MeshLambertMaterial({ color: 0x4a7fb5, transparent: true, opacity: 0.45, depthWrite: false });
+    function placedGroup(name) {
+      const group = new THREE.Group();
+      group.matrixAutoUpdate = false;
+      group.name = name;
+      scene.add(group);
+      return group;
+    }
     const drawn = entries.slice(0, 2).map((entry, index) => {
       const groups = robotGeometries.map((g) => {
-        const group = new THREE.Group();
-        group.matrixAutoUpdate = false;
-        group.name = `${index}:${g.name}`;
-        const mesh = shapeMesh(THREE, g.shape, materials[index], model.planar);
+        const group = placedGroup(`${index}:${g.name}`);
+        const mesh = shapeMesh(THREE, g.shape, meshes && index === 0 ? overlay : materials[index], model.planar);
         if (mesh) group.add(mesh);
-        scene.add(group);
+        return group;
+      });
+      const visualGroups = (meshes ? meshes.geometries : []).map((g) => {
+        const group = placedGroup(`${index}:visual:${g.name}`);
+        const material = index === 0 ? new THREE.MeshLambertMaterial({ color: visualColour(THREE, g.color) }) : ghostVisual;
+        const mesh = "mesh" in g ? new THREE.Mesh(visualShapes[g.mesh], material) : shapeMesh(THREE, g.shape, material, false);
+        if (mesh) group.add(mesh);
         return group;
       });
       const J = entry.s.joints;
       const configuration = (k) => Array.from(entry.s.q.subarray(J * k, J * (k + 1)));
-      return { entry, groups, configuration };
+      return { entry, groups, visualGroups, configuration };
     });
+    function showLayers() {
+      const visualOn = !meshes || toggles.visual.checked, collisionOn = !meshes || toggles.collision.checked;
+      for (const d of drawn) {
+        for (const group of d.groups) group.visible = collisionOn;
+        for (const group of d.visualGroups) group.visible = visualOn;
+      }
+    }
+    showLayers();
+    for (const box of Object.values(toggles)) box.addEventListener("change", () => { showLayers(); draw(); });
     const pathPoints = [], tracePoints = [];
     for (let k = 0; k < n; k++) {
       pathPoints.push(new THREE.Vector3(first.target[3 * k], first.target[3 * k + 1], first.target[3 * k + 2]));
@@ -171,6 +246,9 @@
         const joints = jointPlacements(model, d.configuration(k));
         robotGeometries.forEach((g, i) => {
           d.groups[i].matrix.set(...multiply(joints[g.joint], fromPlacement(g.placement)));
+        });
+        (meshes ? meshes.geometries : []).forEach((g, i) => {
+          d.visualGroups[i].matrix.set(...multiply(joints[g.joint], fromPlacement(g.placement)));
         });
       }
       trace.geometry.setDrawRange(0, k + 1);
@@ -265,15 +343,21 @@
     show(0);
     replay.current = {
       show, samples: n, cells: drawn.length,
-      // world placements (row-major 4 × 4) of cell ``cell``'s robot geometries as the scene graph holds them
-      placements(cell) {
+      // world placements (row-major 4 × 4) of cell ``cell``'s robot collision geometries (``visual``: its visual
+      // geometries) as the scene graph holds them
+      placements(cell, which) {
         scene.updateMatrixWorld(true);
-        return drawn[cell].groups.map((group) => {
+        const groups = which === "visual" ? drawn[cell].visualGroups : drawn[cell].groups;
+        const described = which === "visual" ? meshes.geometries : robotGeometries;
+        return groups.map((group, i) => {
           const e = group.matrixWorld.elements; // column-major
-          return { name: robotGeometries[drawn[cell].groups.indexOf(group)].name,
+          return { name: described[i].name, visible: group.visible,
             matrix: [e[0], e[4], e[8], e[12], e[1], e[5], e[9], e[13], e[2], e[6], e[10], e[14], e[3], e[7], e[11], e[15]] };
         });
       },
+      visual: meshes ? { geometries: meshes.geometries.length, triangles: drawnTriangles } : null,
+      // the vertices (m, in its geometry's frame) the page draws for visual mesh ``index``
+      visualVertices(index) { return Array.from(visualShapes[index].getAttribute("position").array); },
       stop() { playing = false; if (frame !== null) cancelAnimationFrame(frame); renderer.dispose(); },
     };
     return replay.current;
