@@ -1,14 +1,17 @@
 """The explorer's 3-D replay in a real headless Chromium (WebGL by SwiftShader): the canvas draws, the link
 placements the scene graph holds at three slider positions equal Pinocchio's forward kinematics of the stored
-configurations, a second cell is drawn beside the first, the plots' cursors follow the slider, no console errors,
-and without WebGL a message with the plots unaffected; metrics in the units a reader expects."""
+configurations, the visual meshes sit where the model file's own model puts them, a second cell is drawn beside
+the first, the plots' cursors follow the slider, no console errors, and without WebGL a message with the plots
+unaffected; metrics in the units a reader expects."""
 
+import example_robot_data
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from redbench.problem.catalog import load_problem
 from redbench.reporting.explorer.site import build_site
+from redbench.robots.visual import visual_model
 from redbench.running.matrix import load_matrix
 from redbench.running.runner import run_matrix
 from redbench.running.store import Store
@@ -95,6 +98,59 @@ def test_the_drawn_links_are_pinocchios_fk_of_the_stored_configurations(site, ch
         for (let i = 0; i < d.length; i += 4) if (d[i] < 240 || d[i + 1] < 240 || d[i + 2] < 240) other++;
         return other; }""")
     assert pixels > 2000
+    assert messages.errors() == []
+    page.close()
+
+
+def _reference_visual_placements(scene: str, q: np.ndarray) -> dict[str, np.ndarray]:
+    """World placements of the robot's visual geometries at q by the model file's own model, not the suite's:
+    example-robot-data's full Panda (fingers at 0); the plain UR5, carried by the rail robot's base_link."""
+    if scene == "panda-pose":
+        full = example_robot_data.load("panda")
+        data, geom_data = full.model.createData(), pin.GeometryData(full.visual_model)
+        pin.updateGeometryPlacements(full.model, data, full.visual_model, geom_data, np.concatenate([q, [0.0, 0.0]]))
+        return {g.name: geom_data.oMg[i].homogeneous for i, g in enumerate(full.visual_model.geometryObjects)}
+    plain = example_robot_data.load("ur5")
+    data, geom_data = plain.model.createData(), pin.GeometryData(plain.visual_model)
+    pin.updateGeometryPlacements(plain.model, data, plain.visual_model, geom_data, q[1:])
+    pin.updateFramePlacements(plain.model, data)
+    rail = load_problem(scene).robot
+    rail_data = rail.model.createData()
+    pin.framesForwardKinematics(rail.model, rail_data, q)
+    carry = rail_data.oMf[rail.model.getFrameId("base_link")] * data.oMf[plain.model.getFrameId("base_link")].inverse()
+    return {g.name: (carry * geom_data.oMg[i]).homogeneous for i, g in enumerate(plain.visual_model.geometryObjects)}
+
+
+@pytest.mark.parametrize("scene", ["panda-pose", "ur5-rail-window"])
+def test_the_visual_meshes_are_drawn_where_the_model_files_own_model_puts_them(site, chromium, scene):
+    """At three slider positions; every triangle drawn, the vertices the page decoded within 16-bit steps of coal's;
+    the collision geometry hidden until ticked."""
+    page, messages = _open_cell(chromium, site["index"], scene, "stepwise")
+    q = site["series"][(scene, "stepwise")].q
+    samples = len(q)
+    worst = 0.0
+    for k in (0, samples // 2, samples - 1):
+        page.fill("#replay-slider", str(k))
+        page.dispatch_event("#replay-slider", "input")
+        drawn = page.evaluate("window.redbenchReplay.current.placements(0, 'visual')")
+        expected = _reference_visual_placements(scene, q[k])
+        assert {d["name"] for d in drawn} == set(expected)
+        worst = max(worst, max(float(np.max(np.abs(np.array(d["matrix"]).reshape(4, 4) - expected[d["name"]])))
+                               for d in drawn))
+    assert worst < 1e-9
+    visual = visual_model(load_problem(scene).robot)
+    meshes = [g.geometry for g in visual.geometry.geometryObjects]
+    assert page.evaluate("window.redbenchReplay.current.visual.triangles") == sum(m.num_tris for m in meshes)
+    for index in (0, len(meshes) - 1):
+        vertices = np.asarray(meshes[index].vertices(), float)
+        shown = np.array(page.evaluate(f"window.redbenchReplay.current.visualVertices({index})")).reshape(-1, 3)
+        step = (vertices.max(axis=0) - vertices.min(axis=0)) / 65535
+        assert np.all(np.abs(shown - vertices) <= step + 1e-7)  # half a step, and float32's rounding
+    layers = "(w) => window.redbenchReplay.current.placements(0, w).every((d) => d.visible)"
+    assert page.evaluate(layers, "visual") and not page.evaluate(layers, "collision")
+    page.check("#replay-collision")
+    page.uncheck("#replay-visual")
+    assert page.evaluate(layers, "collision") and not page.evaluate(layers, "visual")
     assert messages.errors() == []
     page.close()
 
