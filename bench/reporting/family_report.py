@@ -96,6 +96,18 @@ def compare_family(family: str, cells: pd.DataFrame, margin: float) -> FamilyCom
                              [b for b in binary if b.n], [c for c in clearance if c.pairs])
 
 
+def compared_families(cells: pd.DataFrame, margins: dict[str, float] | None = None
+                      ) -> tuple[list[FamilyComparisons], dict[int, float], float]:
+    """Every family of ``cells`` compared (``compare_family``), the Holm-adjusted p of each of their tests (by
+    ``id`` of the test) over all of them, and the clearance margin (m) used: ``margins`` over
+    ``PRACTICAL_MARGINS``."""
+    margin = {**PRACTICAL_MARGINS, **(margins or {})}["min_clearance_m"]
+    marked = family_cells(cells)
+    comparisons = [compare_family(f, g, margin) for f, g in sorted(marked.groupby("family"), key=lambda kv: kv[0])]
+    tests = [t for fc in comparisons for t in (*fc.collision_free, *fc.clearance)]
+    return comparisons, dict(zip((id(t) for t in tests), holm([t.p for t in tests]))), margin
+
+
 def _rates_table(fc: FamilyComparisons) -> Table:
     rows = []
     for label, g in sorted(fc.outcomes.groupby("label"), key=lambda kv: kv[0]):
@@ -261,13 +273,10 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
     """The report blocks for every family in ``cells`` (empty if there is none); ``margins`` the run's
     practical margins (default ``PRACTICAL_MARGINS``); ``view`` the store, for the optima ``redbench best``
     stored (each family's gap to the best achievable)."""
-    marked = family_cells(cells)
-    if marked.empty:
+    comparisons, adjusted, margin = compared_families(cells, margins)
+    if not comparisons:
         return []
-    margin = {**PRACTICAL_MARGINS, **(margins or {})}["min_clearance_m"]
-    comparisons = [compare_family(f, g, margin) for f, g in sorted(marked.groupby("family"), key=lambda kv: kv[0])]
-    tests = [t for fc in comparisons for t in (*fc.collision_free, *fc.clearance)]
-    adjusted = dict(zip((id(t) for t in tests), holm([t.p for t in tests])))
+    tests = len(adjusted)
     blocks: list = [Heading("Scene families")]
     blocks.append(Paragraph(
         "Each family's instances are drawn from its file (`robots/families/`), instance i a deterministic function "
@@ -277,7 +286,7 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
         + f" Comparisons pair the methods on the same instances. The primary outcome is collision free (McNemar); "
         f"min clearance is secondary, with a practical margin of {margin * 1e3:g} mm (a smaller difference is a tie). "
         "Max tracking error is not tested: the stepwise method tracks exactly by construction (claim 1), so every "
-        f"such test is won. The section prints {len(tests)} tests; every p-value is shown raw and Holm-adjusted over "
+        f"such test is won. The section prints {tests} tests; every p-value is shown raw and Holm-adjusted over "
         "all of them."))
     claims = _claims_table(comparisons)
     if claims:

@@ -21,6 +21,7 @@ from redbench.errors import RedbenchError
 from redbench.problem.instance_names import family_of, split_instance_name
 from redbench.reporting.best_gaps import stored_optima
 from redbench.reporting.compare import compare, describe
+from redbench.reporting.explorer.paired_payload import paired_payload
 from redbench.reporting.family_stats import wilson
 from redbench.reporting.machines import machine_label
 from redbench.reporting.results_view import ResultsView
@@ -191,6 +192,7 @@ def cells_payload(view: ResultsView, visuals=None) -> tuple[dict, list[tuple[int
         "rows": rows,
         "scenes": {s: f for s, f in facts.items() if s in marked},
         "groups": group_summaries(cells),
+        "paired": paired_payload(cells, (run.get("environment") or {}).get("margins")) if not cells.empty else None,
     }
     return payload, with_series
 

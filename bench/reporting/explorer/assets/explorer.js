@@ -511,6 +511,7 @@
         D.shown_metrics.map((m) => el("td", { class: "num", "data-value": g.medians[m],
           title: g.medians[m] === null ? null : String(g.medians[m]) }, displayed(m, g.medians[m])))));
     }
+    pairedTables(clear($("group-paired")), group);
     const values = D.rows.filter((r) => r[col.family] === group && r[col.status] === "ok" && r[col[metric]] !== null &&
       (!log || r[col[metric]] > 0)).map((r) => ({ method: r[col.label], value: r[col[metric]] * meta[metric].scale,
       stored: r[col[metric]] }));
@@ -532,6 +533,66 @@
     };
     await plot(box, "distribution", spec);
     if (summaries.length && summaries[0].kind === "family") await pairedPlot(box, group, metric);
+  }
+  // a family's paired tests, as the report prints them (paired_payload.py): collision free by McNemar, min
+  // clearance as wins / ties / losses at the practical margin; a failed run is not clear and ranks below every
+  // clearance; each p raw and Holm-adjusted over every test of the store's families. Non-finite values arrive
+  // as "inf", "-inf", "nan".
+  const finite = (v) => typeof v === "number";
+  const pValue = (v) => (finite(v) ? v.toPrecision(2) : "–");
+  const points = (v) => (finite(v) ? `${v >= 0 ? "+" : "−"}${Math.abs(100 * v).toFixed(1)}` : "–");
+  const millimetres = (v) => (finite(v) ? (1e3 * v).toPrecision(3) : v === "inf" ? "∞" : v === "-inf" ? "−∞" : "–");
+  function numberCell(text, stored) {
+    return el("td", { class: "num", "data-value": String(stored), title: String(stored) }, text);
+  }
+  function pairedTables(box, group) {
+    const P = D.paired && D.paired.families[group];
+    explorer.pairedTests = P || null;
+    if (!P) return;
+    const alpha = 0.05, ref = P.reference;
+    box.append(el("h3", null, `Paired tests on ${group}'s ${P.instances} instances: ${ref} against each method`),
+      el("p", { class: "paired-note" }, `As the report prints them. A failed run is not collision free and ranks ` +
+        `below every clearance (two failed runs tie). Each p is shown raw and Holm-adjusted over all ${D.paired.tests} ` +
+        `tests of this store's families; a verdict needs Holm p < ${alpha}. A clearance difference under the practical ` +
+        `margin of ${fmt(D.paired.margin_m * 1e3)} mm is a tie.`));
+    const binary = el("table", { id: "paired-collision-free" });
+    binary.append(el("caption", null, "Collision free (primary outcome): instances clear for both, one or neither; " +
+      "the difference of the two rates with Newcombe's 95 % interval; McNemar's exact test on the discordant instances"));
+    binary.append(el("thead", null, el("tr", null, ["pair", "instances", "both", `only ${ref}`, "only the other",
+      "neither", "difference [pp]", "McNemar p", "Holm p", "detectable at 80 % power [pp]", "verdict"].map((h) => el("th", null, h)))));
+    const bBody = el("tbody");
+    for (const t of P.collision_free) {
+      const verdict = finite(t.holm) && t.holm < alpha ? `${t.a_only > t.b_only ? t.a : t.b} clear more often`
+        : "no difference shown";
+      bBody.append(el("tr", { "data-pair": `${t.a} vs ${t.b}` }, el("td", null, `${t.a} vs ${t.b}`),
+        numberCell(t.n, t.n), numberCell(t.both, t.both), numberCell(t.a_only, t.a_only), numberCell(t.b_only, t.b_only),
+        numberCell(t.neither, t.neither),
+        numberCell(`${points(t.difference)} [${points(t.low)}, ${points(t.high)}]`, t.difference),
+        numberCell(pValue(t.p), t.p), numberCell(pValue(t.holm), t.holm),
+        numberCell(finite(t.detectable) ? (100 * t.detectable).toFixed(1) : "none at this discordance", t.detectable),
+        el("td", null, verdict)));
+    }
+    binary.append(bBody);
+    const metric = el("table", { id: "paired-clearance" });
+    metric.append(el("caption", null, `Min clearance (secondary outcome), ${ref} − the other: wins / ties / losses of ` +
+      `${ref} at the ${fmt(D.paired.margin_m * 1e3)} mm margin, the sign test on wins against losses, the median ` +
+      "difference with its distribution-free 95 % interval (order statistics; ±∞ where failed runs decide it)"));
+    metric.append(el("thead", null, el("tr", null, ["pair", "instances", "with a failed run", "wins / ties / losses",
+      "sign test p", "Holm p", "median difference [mm]", "verdict"].map((h) => el("th", null, h)))));
+    const mBody = el("tbody");
+    for (const t of P.clearance) {
+      const verdict = finite(t.holm) && t.holm < alpha ? `${t.wins > t.losses ? t.a : t.b} keeps more clearance`
+        : t.wins + t.losses === 0 ? "tie (every difference under the margin)" : "no difference shown";
+      mBody.append(el("tr", { "data-pair": `${t.a} vs ${t.b}` }, el("td", null, `${t.a} vs ${t.b}`),
+        numberCell(t.pairs, t.pairs), numberCell(t.with_failure, t.with_failure),
+        el("td", { class: "num", "data-wins": t.wins, "data-ties": t.ties, "data-losses": t.losses },
+          `${t.wins} / ${t.ties} / ${t.losses}`),
+        numberCell(pValue(t.p), t.p), numberCell(pValue(t.holm), t.holm),
+        numberCell(`${millimetres(t.median)} [${millimetres(t.low)}, ${millimetres(t.high)}]`, t.median),
+        el("td", null, verdict)));
+    }
+    metric.append(mBody);
+    box.append(binary, metric);
   }
   // a family's paired view: per instance, the reference method's value minus each other method's (both ok; the
   // median over repeats), as the report's paired tables pair them; the reference is stepwise where it ran
@@ -564,7 +625,7 @@
     explorer.paired = { reference, pairs };
     if (!pairs.length) return;
     box.append(el("p", { class: "paired-note" }, `Paired on the same instances: ${reference} minus each method ` +
-      `(${pairs.length} pairs where both ran ok; the report's paired tables add the failed runs and the tests).`));
+      `(${pairs.length} pairs where both ran ok; the tables above count the failed runs and test the differences).`));
     await plot(box, "paired", {
       $schema: "https://vega.github.io/schema/vega-lite/v6.json",
       title: `paired differences of ${meta[metric].label}, ${reference} − each method, per instance`,
