@@ -70,6 +70,20 @@ def _pinocchio_placements(problem, q: np.ndarray) -> dict[str, np.ndarray]:
             if g.parentJoint != 0}
 
 
+def _drawn_at(page, k: int, layer: str = "collision") -> list[dict]:
+    """The slider moved to sample k; the world placements of cell A's robot geometries of ``layer``
+    (collision or visual) as the scene graph holds them."""
+    page.fill("#replay-slider", str(k))
+    page.dispatch_event("#replay-slider", "input")
+    return page.evaluate(f"window.redbenchReplay.current.placements(0, '{layer}')")
+
+
+def _worst(drawn: list[dict], expected: dict[str, np.ndarray]) -> float:
+    """The largest entry-wise difference of the drawn placements from the expected ones (same names)."""
+    assert {d["name"] for d in drawn} == set(expected)
+    return max(float(np.max(np.abs(np.array(d["matrix"]).reshape(4, 4) - expected[d["name"]]))) for d in drawn)
+
+
 @pytest.mark.parametrize("scene", ["panda-pose", "paper-s1", "ur5-rail-window"])
 def test_the_drawn_links_are_pinocchios_fk_of_the_stored_configurations(site, chromium, scene):
     page, messages = _open_cell(chromium, site["index"], scene, "stepwise")
@@ -79,13 +93,7 @@ def test_the_drawn_links_are_pinocchios_fk_of_the_stored_configurations(site, ch
     assert samples == len(q)
     worst = 0.0
     for k in (0, samples // 2, samples - 1):
-        page.fill("#replay-slider", str(k))
-        page.dispatch_event("#replay-slider", "input")
-        drawn = page.evaluate("window.redbenchReplay.current.placements(0)")
-        expected = _pinocchio_placements(problem, q[k])
-        assert {d["name"] for d in drawn} == set(expected)
-        for d in drawn:
-            worst = max(worst, float(np.max(np.abs(np.array(d["matrix"]).reshape(4, 4) - expected[d["name"]]))))
+        worst = max(worst, _worst(_drawn_at(page, k), _pinocchio_placements(problem, q[k])))
         assert page.evaluate("window.explorer.cursor.k") == k  # the plots' cursors moved with the slider
         t = page.evaluate("window.explorer.cursor.t")
         assert t == pytest.approx(float(site["series"][(scene, "stepwise")].t[k]), abs=0)
@@ -130,13 +138,7 @@ def test_the_visual_meshes_are_drawn_where_the_model_files_own_model_puts_them(s
     samples = len(q)
     worst = 0.0
     for k in (0, samples // 2, samples - 1):
-        page.fill("#replay-slider", str(k))
-        page.dispatch_event("#replay-slider", "input")
-        drawn = page.evaluate("window.redbenchReplay.current.placements(0, 'visual')")
-        expected = _reference_visual_placements(scene, q[k])
-        assert {d["name"] for d in drawn} == set(expected)
-        worst = max(worst, max(float(np.max(np.abs(np.array(d["matrix"]).reshape(4, 4) - expected[d["name"]])))
-                               for d in drawn))
+        worst = max(worst, _worst(_drawn_at(page, k, "visual"), _reference_visual_placements(scene, q[k])))
     assert worst < 1e-9
     visual = visual_model(load_problem(scene).robot)
     meshes = [g.geometry for g in visual.geometry.geometryObjects]
@@ -145,7 +147,7 @@ def test_the_visual_meshes_are_drawn_where_the_model_files_own_model_puts_them(s
         vertices = np.asarray(meshes[index].vertices(), float)
         shown = np.array(page.evaluate(f"window.redbenchReplay.current.visualVertices({index})")).reshape(-1, 3)
         step = (vertices.max(axis=0) - vertices.min(axis=0)) / 65535
-        assert np.all(np.abs(shown - vertices) <= step + 1e-7)  # half a step, and float32's rounding
+        assert np.all(np.abs(shown - vertices) <= step / 2 + 1e-7)  # half a step, and float32's rounding
     layers = "(w) => window.redbenchReplay.current.placements(0, w).every((d) => d.visible)"
     assert page.evaluate(layers, "visual") and not page.evaluate(layers, "collision")
     page.check("#replay-collision")
