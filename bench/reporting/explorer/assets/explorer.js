@@ -541,7 +541,8 @@
   const finite = (v) => typeof v === "number";
   const pValue = (v) => (finite(v) ? v.toPrecision(2) : "–");
   const points = (v) => (finite(v) ? `${v >= 0 ? "+" : "−"}${Math.abs(100 * v).toFixed(1)}` : "–");
-  const millimetres = (v) => (finite(v) ? (1e3 * v).toPrecision(3) : v === "inf" ? "∞" : v === "-inf" ? "−∞" : "–");
+  const millimetres = (v) => (finite(v) ? (1e3 * v).toPrecision(3).replace("-", "−") : v === "inf" ? "∞" :
+    v === "-inf" ? "−∞" : "–");
   function numberCell(text, stored) {
     return el("td", { class: "num", "data-value": String(stored), title: String(stored) }, text);
   }
@@ -625,7 +626,7 @@
     explorer.paired = { reference, pairs };
     if (!pairs.length) return;
     box.append(el("p", { class: "paired-note" }, `Paired on the same instances: ${reference} minus each method ` +
-      `(${pairs.length} pairs where both ran ok; the tables above count the failed runs and test the differences).`));
+      `(${pairs.length} pairs where both ran ok; the paired tests under the table count the failed runs and test the differences).`));
     await plot(box, "paired", {
       $schema: "https://vega.github.io/schema/vega-lite/v6.json",
       title: `paired differences of ${meta[metric].label}, ${reference} − each method, per instance`,
