@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from redbench.problem.catalog import load_problem
 from redbench.reporting.explorer.replay_meshes import QUANTA, VisualMeshes, mesh_arrays, packed_mesh, robot_visual
 from redbench.robots import load_robot
 from redbench.robots.ur5_rail import ur5_visual_source
@@ -130,3 +131,23 @@ def test_a_flat_mesh_packs_without_dividing_by_zero():
     u = np.frombuffer(base64.b64decode(packed["positions"]), dtype="<u2").reshape(-1, 3)
     drawn = np.array(packed["lo"]) + u * (np.array(packed["hi"]) - np.array(packed["lo"])) / QUANTA
     assert np.allclose(drawn, vertices, atol=2e-5)
+
+
+@pytest.mark.parametrize("text, words", [
+    ('<robot name="b"><link name="base_link"><visual><geometry><mesh filename="missing.stl"/></geometry></visual>'
+     '</link></robot>', "Mesh missing.stl could not be found"),
+    ('<robot name="b"><link name="base_link"', "does not contain a valid URDF model"),
+])
+def test_a_visual_file_that_cannot_be_read_leaves_the_collision_geometry_and_says_why(tmp_path, text, words):
+    """A missing mesh or a broken file: no visual file, one line naming the file and what Pinocchio said, and
+    the replay model carries it (the site is still built)."""
+    from redbench.reporting.explorer.replay_model import replay_model
+
+    (tmp_path / "bad.urdf").write_text(text)
+    problem = load_problem("ur5-rail-window")
+    problem.robot = replace(problem.robot, visual_source=str(tmp_path / "bad.urdf"))
+    meshes = VisualMeshes()
+    drawn = replay_model(problem, meshes)
+    assert drawn["visual"] is None and meshes.files == {} and drawn["joints"]
+    assert drawn["visual_reason"].startswith(f"{tmp_path / 'bad.urdf'}: ") and words in drawn["visual_reason"]
+    assert "\n" not in drawn["visual_reason"]

@@ -82,20 +82,33 @@ def robot_visual(robot) -> dict | None:
 
 class VisualMeshes:
     """The visual meshes of a site's robots, each robot's read once: :meth:`id_of` gives a robot's file id (or
-    None), :attr:`files` the payloads by id."""
+    None), :meth:`reason_of` why a robot's file could not be read (or None), :attr:`files` the payloads by id."""
 
     def __init__(self) -> None:
         self.files: dict[str, dict] = {}
         self._ids: dict[tuple, str | None] = {}
+        self._reasons: dict[tuple, str] = {}
+
+    @staticmethod
+    def _identity(robot) -> tuple:
+        source = getattr(robot, "visual_source", "") or getattr(robot, "urdf_path", "")
+        return robot.name, source, getattr(robot, "origin", ""), robot.model.nq
 
     def id_of(self, robot) -> str | None:
-        source = getattr(robot, "visual_source", "") or getattr(robot, "urdf_path", "")
-        identity = (robot.name, source, getattr(robot, "origin", ""), robot.model.nq)
+        identity = self._identity(robot)
         if identity not in self._ids:
-            payload = robot_visual(robot)
+            try:
+                payload = robot_visual(robot)
+            except (ValueError, RuntimeError, OSError) as exc:  # Pinocchio's: a mesh not found, a file not parsed
+                payload = None
+                self._reasons[identity] = f"{identity[1]}: {str(exc).splitlines()[0]}"
             digest = hashlib.sha256(repr(identity).encode()).hexdigest()[:12]
             file_id = None if payload is None else f"{re.sub(r'[^A-Za-z0-9_.-]', '_', robot.name)}-{digest}"
             if file_id:
                 self.files[file_id] = payload
             self._ids[identity] = file_id
         return self._ids[identity]
+
+    def reason_of(self, robot) -> str | None:
+        """Why ``robot``'s visual meshes are not drawn where its file could not be read (after :meth:`id_of`)."""
+        return self._reasons.get(self._identity(robot))

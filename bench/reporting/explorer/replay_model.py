@@ -56,7 +56,8 @@ def geometry_shape(geometry) -> dict | None:
 def replay_model(problem, visuals=None) -> dict:
     """The scene of ``problem`` for the replay: ``joints``, ``geometries`` (name, joint, placement, shape,
     obstacle), ``planar``, and with ``visuals`` (a ``replay_meshes.VisualMeshes``) ``visual``, the id of the
-    robot's visual meshes file (None where it has none); or ``{"reason": ...}`` where a joint cannot be
+    robot's visual meshes file (None where it has none; ``visual_reason`` says why where its file could not be
+    read); or ``{"reason": ...}`` where a joint cannot be
     drawn."""
     robot = problem.robot
     model = robot.model
@@ -77,4 +78,7 @@ def replay_model(problem, visuals=None) -> dict:
     out = {"planar": bool(robot.planar), "joints": joints, "geometries": geometries}
     if visuals is not None:
         out["visual"] = visuals.id_of(robot)
+        reason = visuals.reason_of(robot)
+        if reason:
+            out["visual_reason"] = reason
     return out

@@ -127,7 +127,8 @@
     const drawnTriangles = meshes ? meshes.meshes.reduce((sum, m) => sum + m.triangles, 0) : 0;
     note.textContent = "3-D replay of the stored configurations: the robot " +
       (meshes ? `(its visual meshes from ${meshes.source}, ${drawnTriangles} triangles; tick "collision geometry" ` +
-        "for what the distances are measured on)" : "(its collision geometry)") +
+        "for what the distances are measured on)" : "(its collision geometry" +
+        (model.visual_reason ? `; its visual meshes are not drawn: ${model.visual_reason}` : "") + ")") +
       ", the obstacles, the path (grey) and the task frame's trace (blue)" + (entries.length > 1 ? "; B as a ghost." : ".") +
       (model.planar ? " A planar robot, seen from above." : " Drag to turn the view, scroll to zoom.");
     const canvas = document.createElement("canvas");
