@@ -32,6 +32,12 @@ class VisualModel:
     left_out: int
 
 
+def visual_source_of(robot) -> str:
+    """The file ``robot``'s visual geometry is read from: its ``visual_source``, else the file its model came
+    from ("" where it names neither)."""
+    return getattr(robot, "visual_source", "") or getattr(robot, "urdf_path", "")
+
+
 def package_dirs(path: str | Path, extra: tuple[str, ...] = ()) -> list[str]:
     """Where ``package://NAME/...`` is looked for: ``extra``, then every folder above ``path``
     (example-robot-data's ``package://example-robot-data/robots/...`` resolves under its ``share``)."""
@@ -49,7 +55,7 @@ def _source_models(path: str, dirs: list[str]) -> tuple[pin.Model, pin.GeometryM
 def visual_model(robot) -> VisualModel | None:
     """``robot``'s visual geometry on its own joints (module docstring), or None where it names no source
     file or the file draws nothing."""
-    path = getattr(robot, "visual_source", "") or getattr(robot, "urdf_path", "")
+    path = visual_source_of(robot)
     if not path or not Path(path).is_file():
         return None
     source_model, source_geometry = _source_models(str(path), package_dirs(path, getattr(robot, "package_dirs", ())))

@@ -126,10 +126,9 @@ def _marks(scene: str, spec, visuals=None) -> dict:
 def scene_facts(scenes: list[str], with_marks: set[str], visuals=None) -> dict[str, dict]:
     """Per scene: its robot, and for the scenes in ``with_marks`` (those with a stored series) the
     criterion threshold λ (m) and the collision boundary r of ``d_min`` (m: the largest obstacle
-    radius where ``d_min`` is measured from obstacle centres, 0 where from surfaces), the joint limits
-    and what the 3-D replay draws (``_marks``), read from the scene or family file as it
-    is now. A file that has gone or no longer
-    reads gives ``robot: null``."""
+    radius where ``d_min`` is measured from obstacle centres, 0 where from surfaces), the joint limits and what
+    the 3-D replay draws (``_marks``), read from the scene or family file as it is now. A file that has gone or
+    no longer reads gives ``robot: null``."""
     from redbench.problem.catalog import read_any_scene as read_scene
     from redbench.problem.families import load_family, resolve_family_path
 

@@ -91,8 +91,9 @@ class VisualMeshes:
 
     @staticmethod
     def _identity(robot) -> tuple:
-        source = getattr(robot, "visual_source", "") or getattr(robot, "urdf_path", "")
-        return robot.name, source, getattr(robot, "origin", ""), robot.model.nq
+        from redbench.robots.visual import visual_source_of
+
+        return robot.name, visual_source_of(robot), getattr(robot, "origin", ""), robot.model.nq
 
     def id_of(self, robot) -> str | None:
         identity = self._identity(robot)

@@ -57,8 +57,7 @@ def replay_model(problem, visuals=None) -> dict:
     """The scene of ``problem`` for the replay: ``joints``, ``geometries`` (name, joint, placement, shape,
     obstacle), ``planar``, and with ``visuals`` (a ``replay_meshes.VisualMeshes``) ``visual``, the id of the
     robot's visual meshes file (None where it has none; ``visual_reason`` says why where its file could not be
-    read); or ``{"reason": ...}`` where a joint cannot be
-    drawn."""
+    read); or ``{"reason": ...}`` where a joint cannot be drawn."""
     robot = problem.robot
     model = robot.model
     joints = []
