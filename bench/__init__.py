@@ -20,6 +20,10 @@ from __future__ import annotations
 
 import importlib
 
+from redbench.arithmetic import fix_kernel_family
+
+fix_kernel_family()  # before anything of the suite imports numpy: one BLAS kernel family on every x86-64 machine
+
 __version__ = "0.1.0"
 
 # public name -> the module that defines it

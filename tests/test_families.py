@@ -193,6 +193,7 @@ def test_wilson_interval_against_the_formula_and_known_values():
 
 
 @pytest.mark.slow
+@pytest.mark.reproduction
 def test_the_committed_family_results_are_reproduced(tmp_path):
     """The first ten instances of planar3r-near-path × the paper's methods, run afresh, equal
     results/families/cells.csv in every non-timing column, and the report judges the claims over the
@@ -200,13 +201,13 @@ def test_the_committed_family_results_are_reproduced(tmp_path):
     from redbench.reporting.report import build_report
     from redbench.running.export import export
     from redbench.running.runner import run_matrix
-    from tests.committed import assert_same_non_timing
+    from tests.committed import assert_same_non_timing, committed_csv
 
     # the built-ins only (stepwise, gpm*, qp): the peers on these instances are the peers matrix's subject
     run_matrix(load_matrix("families", only="planar3r-near-path#?/[sgq]*"), tmp_path / "out", progress=False)
     export(tmp_path / "out", csv=tmp_path / "cells.csv")
     fresh = pd.read_csv(tmp_path / "cells.csv")
-    committed = pd.read_csv("results/families/cells.csv")
+    committed = committed_csv("results/families/cells.csv")
     committed = committed[committed.scene.isin(set(fresh.scene))
                           & committed.method.isin(set(fresh.method))].reset_index(drop=True)
     assert len(fresh) == len(committed) == 50

@@ -227,11 +227,12 @@ def test_the_committed_family_section_is_recomputed_from_the_committed_export(tm
     the export is at full precision (float64 round trip) and the statistics use no resampling."""
     from redbench.reporting.document import Document, Paragraph, Table
     from redbench.reporting.family_report import family_section
+    from tests.committed import committed_csv, committed_text
 
-    cells = pd.read_csv("results/families/cells.csv", dtype={"message": str, "params": str})
+    cells = committed_csv("results/families/cells.csv", dtype={"message": str, "params": str})
     cells["label"] = cells.method + np.where(cells.params == "{}", "", " " + cells.params)
     blocks = [b for b in family_section(cells, tmp_path, None) if isinstance(b, (Table, Paragraph))][1:]
-    committed = open("results/families/report.md").read()
+    committed = committed_text("results/families/report.md")
     assert len(blocks) > 20
     for block in blocks:
         text = Document("x", [block]).markdown(tmp_path).split("\n", 2)[2]

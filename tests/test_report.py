@@ -14,7 +14,6 @@ from redbench.reporting.report import build_report
 from redbench.reporting.sgm import normalised_sgm, shifted_geometric_mean
 from redbench.running.export import export
 from redbench.running.matrix import load_matrix
-from redbench.running.metrics import TIMING_COLUMNS
 from redbench.running.runner import run_matrix
 from tests.synthetic import claims_of, make_series, plant_regression, write_store
 
@@ -120,30 +119,21 @@ def claim_rows(report_md: str) -> dict[str, tuple[str, str]]:
     return rows
 
 
-TRACKING_COLUMNS = ("max_tracking_error_m", "rms_tracking_error_m")
-
-
 @pytest.mark.slow
+@pytest.mark.reproduction
 def test_committed_paper_results_are_reproduced(tmp_path):
-    committed = pd.read_csv("results/paper/cells.csv")
+    from tests.committed import assert_same_non_timing, committed_csv, committed_text
+
+    committed = committed_csv("results/paper/cells.csv")
     matrix = load_matrix("paper")
     run_matrix(matrix, tmp_path / "paper", progress=False)
     export(tmp_path / "paper", csv=tmp_path / "cells.csv")
     fresh = pd.read_csv(tmp_path / "cells.csv")
-    keep = [c for c in committed.columns if c not in (*TIMING_COLUMNS, "timed_on")]
-    assert list(committed[["scene", "method", "params", "repeat"]].itertuples(index=False)) == list(
-        fresh[["scene", "method", "params", "repeat"]].itertuples(index=False))
-    for column in keep:
-        if column in TRACKING_COLUMNS:  # relative: a stepwise error of 5.6e-17 m must not become 9e-13 m
-            np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-6, atol=1e-15, err_msg=column)
-        elif committed[column].dtype.kind in "fi":
-            np.testing.assert_allclose(fresh[column], committed[column], rtol=1e-9, atol=1e-12, err_msg=column)
-        else:
-            assert list(fresh[column].fillna("")) == list(committed[column].fillna("")), column
+    assert_same_non_timing(fresh, committed)
     # the claims as reported: every verdict and measured figure but the runtime claim's (timing: it
     # may flip between runs), of which the deterministic part is the number of corrections
     build_report(tmp_path / "paper")
-    old = claim_rows(open("results/paper/report.md").read())
+    old = claim_rows(committed_text("results/paper/report.md"))
     new = claim_rows((tmp_path / "paper" / "report.md").read_text())
     assert set(old) == set(new) and len(old) >= 8
     for number in set(old) - {"6"}:

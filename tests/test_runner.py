@@ -72,6 +72,7 @@ def test_rerun_skips_finished_cells_and_export_writes_every_column(tmp_path):
     expected += ["final_H", "max_H", "sum_H", "speed_limit_ratio", "acceleration_limit_ratio", "jerk_limit_ratio",
                  "executable_as_timed", "time_optimal_duration_s", "duration_ratio", "timed_runs", "median_step_s",
                  "p90_step_s", "total_s"]
+    expected += ["knife_edge", "knife_edge_flips", "probe_max_dq"]
     expected += ["resolved_params", "method_origin", "diagnostics", "timed_on"]
     assert list(csv.columns) == expected
     assert len(csv) == len(frame) == 2 and len(pd.read_parquet(tmp_path / "cells.parquet")) == 2
@@ -189,26 +190,43 @@ def test_sigkill_part_way_then_resume_stores_every_cell_once(tmp_path):
     store.close()
 
 
-@pytest.mark.slow
+GATED = """
+name = "gated"
+timing_repeats = 0
+plugins = ["{plugin}"]
+[[groups]]
+scenes = ["paper-gpm"]
+methods = ["gated"]
+[groups.params.gated]
+label = [1, 2, 3, 4, 5, 6, 7, 8]
+"""
+
+
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_ctrl_c_stops_cleanly_with_finished_cells_stored(tmp_path, workers):
-    (tmp_path / "kill.toml").write_text(KILL)
+    """Synchronised on the store, not on a race: the gated method (tests/plugins/faults.py) lets exactly two
+    cells finish and holds every later one, so the SIGINT always lands with two cells stored and six running
+    or waiting, however fast the machine."""
+    gate = tmp_path / "gate"
+    gate.mkdir()
+    (tmp_path / "gated.toml").write_text(GATED.format(plugin=ROOT / "tests" / "plugins" / "faults.py"))
     out = tmp_path / "out"
     db = out / "results.sqlite"
-    cmd = [sys.executable, "-m", "redbench.cli", "run", str(tmp_path / "kill.toml"), "--out", str(out),
+    cmd = [sys.executable, "-m", "redbench.cli", "run", str(tmp_path / "gated.toml"), "--out", str(out),
            "--workers", workers]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, env={**os.environ, "REDBENCH_TEST_GATE": str(gate)})
     deadline = time.time() + 120
     while _count(db) < 2 and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before the signal: the gate did not hold"
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err[-500:]
     assert "interrupted: every finished cell is stored" in err
     store = Store(out)
     cells = store.cells()
-    assert 2 <= len(cells) < 18 and all(c["status"] == "ok" for c in cells)
+    assert len(cells) == 2 and all(c["status"] == "ok" for c in cells)
     assert store.integrity() == "ok"
     store.close()
 

@@ -277,6 +277,7 @@ def test_stepwise_tracks_the_full_pose_exactly_and_stays_clear(scene):
     assert numeric_series.orientation_error.max() < 1e-8
 
 
+@pytest.mark.reproduction
 def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
     """The stepwise cells of the spatial matrix, run afresh, equal results/spatial/cells.csv in every
     non-timing column; the report judges them (three scenes, all hold) and draws three views of each."""
@@ -286,11 +287,11 @@ def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
     from redbench.running.export import export
     from redbench.running.matrix import load_matrix
     from redbench.running.runner import run_matrix
-    from tests.committed import assert_same_non_timing
+    from tests.committed import assert_same_non_timing, committed_csv
 
     run_matrix(load_matrix("spatial", only="*/stepwise*"), tmp_path / "out", progress=False)
     fresh = export(tmp_path / "out", csv=tmp_path / "cells.csv")
-    committed = pd.read_csv("results/spatial/cells.csv")
+    committed = committed_csv("results/spatial/cells.csv")
     committed = committed[committed.method == "stepwise"].reset_index(drop=True)
     fresh = pd.read_csv(tmp_path / "cells.csv")
     assert len(fresh) == len(committed) == 11  # 5 scenes × (analytic, numeric) + xarm7-reach (numeric only)

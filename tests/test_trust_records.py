@@ -108,3 +108,19 @@ def test_compare_names_a_method_whose_origin_differs(tmp_path):
     text = describe(compare(a, b), 0.05)
     assert "method origin differs: gpm: built-in -> file /somewhere/gpm_fork.py" in text
     assert "origin differs" not in describe(compare(a, a), 0.05)
+
+
+def test_timing_conditions_flag_load_before_or_during_the_run(monkeypatch):
+    """Contended when the other work, max(load before, load during − workers), plus the run's workers exceeds the
+    processors (by more than half a processor): one worker at a load of 8.4 on two processors is contended."""
+    from redbench.running import runner
+
+    monkeypatch.setattr(runner, "max_workers", lambda: 2)
+    assert runner.timing_conditions(1, load=8.4)["contended"]
+    assert not runner.timing_conditions(1, load=0.3)["contended"]
+    assert not runner.timing_conditions(2, load=0.4)["contended"]  # 2.4 ≤ 2.5
+    assert runner.timing_conditions(2, load=0.7)["contended"]
+    # quiet before, busy during: the load at the end less this run's own 2 workers is 3.1 of other work
+    during = runner.timing_conditions(2, load=0.1, during=5.1)
+    assert during["contended"] and during["load_average_1min_after"] == 5.1
+    assert not runner.timing_conditions(2, load=0.1, during=2.3)["contended"]  # only its own workers

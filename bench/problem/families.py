@@ -427,10 +427,15 @@ def cache_dir() -> Path | None:
 @cache
 def generator_digest() -> str:
     """sha256 of what a draw depends on: the sources of ``redbench.problem`` and ``redbench.robots``
-    (with the URDFs) and the numpy, pin and coal versions (numpy's generator streams may change)."""
+    (with the URDFs), the numpy, pin and coal versions (numpy's generator streams may change) and the BLAS
+    kernel families OpenBLAS runs (``redbench.arithmetic``): a draw places obstacles through a finite
+    difference of the path, where another kernel's last bits become 1e-10 m of a centre, so a draw made under
+    one family is never served under another."""
     import hashlib
     import importlib.util
     from importlib import metadata
+
+    from redbench.arithmetic import blas_kernels
 
     digest = hashlib.sha256()
     for package in ("redbench.problem", "redbench.robots"):
@@ -440,6 +445,7 @@ def generator_digest() -> str:
                 digest.update(str(file.relative_to(root)).encode() + b"\0" + file.read_bytes())
     for library in ("numpy", "pin", "coal"):
         digest.update(metadata.version(library).encode())
+    digest.update(",".join(blas_kernels()).encode())
     return digest.hexdigest()
 
 

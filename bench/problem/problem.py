@@ -83,6 +83,22 @@ class Problem:
     def method_defaults(self, method: str) -> dict:
         return dict(self.scene.method_defaults.get(method, {}))
 
+    def perturbed(self, q0: np.ndarray, obstacle_shift: np.ndarray) -> Problem:
+        """The same scene started from another ``q0`` (rad or m), the path re-anchored at its task point and
+        orientation, and every obstacle translated by ``obstacle_shift`` (m, 3 vector). Unchecked: for a probe
+        at a distance of rounding noise from the scene itself (``running.robustness``), not for a new scene."""
+        q0 = np.asarray(q0, dtype=float).copy()
+        placement = self.robot.frame_placement(q0)
+        path = _build_path(self.scene, placement.translation.copy(), placement.rotation.copy())
+        geometry = self.distance_model.geometry.clone()
+        for g in geometry.geometryObjects:
+            if g.name.startswith("obstacle:"):
+                moved = g.placement.copy()
+                moved.translation = moved.translation + np.asarray(obstacle_shift, float)
+                g.placement = moved
+        return replace(self, q0=q0, path=path, samples=path.samples(), start_orientation=placement.rotation.copy(),
+                       distance_model=replace(self.distance_model, geometry=geometry))
+
     def private_copy(self) -> Problem:
         """A copy sharing nothing mutable with this one (robot model and geometry, coal shapes,
         arrays, scene): what the harness hands a method, keeping the original to measure with."""

@@ -195,6 +195,42 @@ def _sensitivity_table(fc: FamilyComparisons) -> Table:
                  ["pair", *(f"margin {m * 1e3:g} mm" for m in SENSITIVITY_M)], rows)
 
 
+def knife_edge_scenes(cells: pd.DataFrame, labels: tuple[str, ...]) -> set[str]:
+    """The instances on which any repeat of any of ``labels`` is knife-edge (its perturbation probe flipped an
+    outcome: ``running.robustness``)."""
+    if "knife_edge" not in cells:
+        return set()
+    marked = cells[cells.label.isin(labels) & cells.knife_edge.astype(str).str.lower().eq("true")]
+    return set(marked.scene)
+
+
+def _knife_edge_table(fc: FamilyComparisons, adjusted: dict) -> Table | None:
+    """Per method, its knife-edge instances; per paired collision-free test, the test again without the
+    instances knife-edge for either method, and whether its verdict (Holm p < 0.05) survives that."""
+    if "knife_edge" not in fc.cells or fc.cells.knife_edge.isna().all():
+        return None
+    rows = []
+    for label, g in sorted(fc.cells.groupby("label"), key=lambda kv: kv[0]):
+        rows.append([label, f"{len(knife_edge_scenes(g, (label,)))} of {g.scene.nunique()}", "", "", "", ""])
+    for b in fc.collision_free:
+        dropped = knife_edge_scenes(fc.cells, (b.a, b.b))
+        kept = paired_binary(fc.outcomes[~fc.outcomes.scene.isin(dropped)], b.a, b.b)
+        before = adjusted[id(b)] < 0.05
+        # the same Holm step as the full test had: its adjusted p over its raw p, applied to the kept test's p
+        factor = adjusted[id(b)] / b.p if b.p > 0 else 1.0
+        after = min(1.0, kept.p * factor) < 0.05 and (kept.difference > 0) == (b.difference > 0)
+        verdict = ("no verdict to keep" if not before else "survives" if after else "does NOT survive")
+        rows.append([f"{b.a} vs {b.b}", f"{len(dropped)} dropped, {kept.n} kept",
+                     f"{_pp(kept.difference)} [{_pp(kept.low)}, {_pp(kept.high)}]", _p(kept.p),
+                     _p(min(1.0, kept.p * factor)), verdict])
+    return Table(f"Family {fc.family}: knife-edge instances (the cell's perturbation probe, q0 and every obstacle "
+                 "moved by 1e-9, flipped its status, collision count or executability) per method; and each collision-free "
+                 "test again without the instances knife-edge for either method, with the Holm step of the full test, "
+                 "and whether its verdict survives",
+                 ["method or pair", "knife-edge instances", "difference without them [pp]", "McNemar p", "Holm p",
+                  "verdict"], rows)
+
+
 def _power_paragraph(fc: FamilyComparisons) -> Paragraph:
     n = len(fc.strata)
     parts = []
@@ -297,6 +333,9 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
         if fc.collision_free:
             blocks.append(_binary_table(fc, adjusted))
             blocks.append(_power_paragraph(fc))
+        knife = _knife_edge_table(fc, adjusted)
+        if knife is not None:
+            blocks.append(knife)
         if fc.clearance:
             blocks.append(_clearance_table(fc, adjusted, margin))
             blocks.append(_sensitivity_table(fc))

@@ -152,7 +152,42 @@ def _timing_conditions(timing: dict | None) -> str:
         return "not recorded"
     text = (f"{timing['workers']} worker(s), load average {timing['load_average_1min']} on {timing['cpus']} "
             f"processors before the run")
+    if "load_average_1min_after" in timing:
+        text += f", {timing['load_average_1min_after']} at its end (its own workers included)"
     return text + ("; CONTENDED: step times may be inflated" if timing["contended"] else "; uncontended")
+
+
+def knife_edge_blocks(cells: pd.DataFrame) -> list:
+    """Per method, the cells whose perturbation probe (``running.robustness``: q0 and every obstacle moved by
+    1e-9) flipped an outcome; their outcomes depend on the last bits of the arithmetic, so they are not held to the
+    committed results and a machine with other kernels may print other outcomes for them."""
+    marked = cells.knife_edge.astype(str).str.lower() if "knife_edge" in cells else pd.Series(dtype=str)
+    if cells.empty or marked.isin(["true", "false"]).sum() == 0:
+        return [Paragraph("No cell of this run was probed (the store predates the perturbation probe).")]
+    probed = marked.isin(["true", "false"])
+    rows = [[label, str(int(probed[g.index].sum())), str(int(marked[g.index].eq("true").sum()))]
+            for label, g in sorted(cells.groupby("label"), key=lambda kv: kv[0])]
+    blocks: list = [Table("Knife-edge cells per method: an outcome (status, collision count, executable as timed) "
+                          "flipped when q0 and every obstacle moved by 1e-9 (rad or m)",
+                          ["method", "cells probed", "knife-edge"], rows)]
+    edge = cells[marked.eq("true")].sort_values(["scene", "label", "repeat"])
+    if not edge.empty:
+        shown = edge.head(MAX_FAILURES_SHOWN)
+        blocks.append(Table(f"The knife-edge cells ({len(edge)}"
+                            + (f"; the first {MAX_FAILURES_SHOWN} shown, the export has all)" if len(edge) > len(shown)
+                               else ")"), ["scene", "method", "repeat", "status", "collisions"],
+                            [[r.scene, r.label, str(r.repeat), r.status,
+                              "–" if pd.isna(r.collisions) else f"{r.collisions:g}"] for r in shown.itertuples()]))
+    return blocks
+
+
+def _kernel_note(arithmetic: dict | None) -> str:
+    """The BLAS kernel family the run computed with, and whether it is the suite's fixed one."""
+    if not arithmetic:
+        return "; kernel family not recorded"
+    kernels = ", ".join(arithmetic["kernels"]) or "unknown"
+    return f"; kernels {kernels}" + ("" if arithmetic["fixed_family"] else
+                                      " (NOT the suite's fixed family: last bits may differ from committed results)")
 
 
 def _subset(env: dict) -> str:
@@ -179,6 +214,7 @@ def header_table(view: ResultsView, cells: pd.DataFrame) -> Table:
     env = view.run["environment"]
     libs = ", ".join(f"{k} {v}" for k, v in sorted(env["libraries"].items()) if v)
     blas = "; ".join(f"{b['internal_api']} {b['num_threads']} threads" for b in env.get("blas", [])) or "–"
+    blas += _kernel_note(env.get("arithmetic"))
     failures = int((~cells.status.isin(["ok", "skipped"])).sum()) if not cells.empty else 0
     rows = [
         ["report date", dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")],
@@ -314,6 +350,10 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
                           + (f"; the first {MAX_FAILURES_SHOWN} shown, the export has all)" if len(bad) > len(shown)
                              else ")"), ["scene", "method", "repeat", "status", "message"],
                           [[r.scene, r.label, str(r.repeat), r.status, r.message] for r in shown.itertuples()]))
+
+        doc.add(Heading("Knife-edge cells"))
+        for block in knife_edge_blocks(cells):
+            doc.add(block)
 
         doc.add(Heading("Figures"))
         plan = [

@@ -41,6 +41,7 @@ class ResultsView:
             rec["param_dict"] = json.loads(r["params"])
             rec["label"] = r["method"] + ("" if r["params"] == "{}" else " " + r["params"])
             rec.update({m: r["metrics"].get(m) for m in METRIC_COLUMNS})
+            rec["knife_edge"] = (r.get("robustness") or {}).get("knife_edge")  # the perturbation probe's mark
             records.append(rec)
         return pd.DataFrame.from_records(records)
 

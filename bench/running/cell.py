@@ -5,6 +5,8 @@ The cell's method runs once (the warm-up, whose configurations are the result), 
 fails as non-deterministic), and the step times stored are the per-step medians over the
 timed repeats (the warm-up's if there are none). The harness then computes, at every sample,
 the FK end point, d_min, clearance, H_v and contacts with its own Pinocchio and coal data.
+Last, the perturbation probe (``running.robustness``) runs the method once more from a q0 moved by
+1e-9 and records whether an outcome flipped (a knife-edge cell).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from redbench.errors import MethodFailure, RedbenchError
 from redbench.problem.fingerprint import changed_parts, problem_fingerprint
 from redbench.running.matrix import Cell
 from redbench.running.metrics import Series, compute_metrics
+from redbench.running.robustness import perturbation, probe_record
 from redbench.running.timed_on import timed_on
 
 
@@ -41,6 +44,7 @@ class CellResult:
     wall_s: float
     diagnostics: dict | None = None  # reported by the method about itself (Method.diagnostics)
     timed_on: dict | None = None  # the worker's host, CPU, processors and calibration (timed_on.timed_on)
+    robustness: dict | None = None  # the perturbation probe (running.robustness.probe_record)
 
 
 def _simulate_with_deadline(problem, method, deadline: float | None):
@@ -149,17 +153,50 @@ def non_finite_metrics(metrics: dict) -> list[str]:
     return [name for name, value in metrics.items() if value is None or not math.isfinite(value)]
 
 
+def _probe(reference, make, deadline: float | None) -> tuple[str, dict | None, np.ndarray | None]:
+    """The perturbation probe (``running.robustness``): the method run from the perturbed q0, measured by the
+    harness. Returns ``(status, metrics, q)``; never raises for the method's failure."""
+    lower, upper = reference.robot.q_lower, reference.robot.q_upper
+    problem = reference.perturbed(*perturbation(reference.q0, lower, upper))
+    try:
+        trajectory = _simulate_with_deadline(problem.private_copy(), make(), deadline)
+        series = harness_series(problem, trajectory, np.zeros(len(trajectory.q)))
+        with np.errstate(over="ignore", invalid="ignore"):
+            metrics = compute_metrics(series, problem.robot.prismatic, problem.limits)
+    except CellTimeout:
+        return "timeout", None, None
+    except (MethodFailure, RedbenchError, ValueError, np.linalg.LinAlgError):
+        return "failed", None, None
+    except Exception:  # noqa: BLE001  (the nominal run decides whether the cell crashed)
+        return "crashed", None, None
+    return ("failed", None, None) if non_finite_metrics(metrics) else ("ok", metrics, trajectory.q)
+
+
 def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
     """Run one cell to a :class:`CellResult`; never raises for a method's failure.
 
     The harness keeps the problem it loaded and hands every run of the method a private copy
     (``Problem.private_copy``): the measurements use the harness's own robot, geometry and
     criterion, whatever a method does to its copy; a method that changed its copy fails the cell,
-    naming what it changed. A non-finite metric fails the cell too, naming the metric."""
+    naming what it changed. A non-finite metric fails the cell too, naming the metric. An ok or failed
+    cell then gets the perturbation probe (``running.robustness``): its record says whether the cell is
+    knife-edge."""
     start = time.monotonic()
     deadline = start + timeout if timeout else None
+    result, probe_inputs = _nominal(cell, timeout, deadline, start)
+    if probe_inputs is not None and result.status in ("ok", "failed"):
+        reference, make, q = probe_inputs
+        status, metrics, probe_q = _probe(reference, make, deadline)
+        result.robustness = probe_record(result.status, result.metrics, q, status, metrics, probe_q)
+        result.wall_s = time.monotonic() - start
+    return result
+
+
+def _nominal(cell: Cell, timeout: float | None, deadline: float | None, start: float):
+    """The cell's own runs: ``(result, (reference, make, q) or None)``, the second what the probe needs."""
     wall = lambda: time.monotonic() - start  # noqa: E731
     failed = lambda message: CellResult(cell.key, "failed", message, None, None, wall())  # noqa: E731
+    probe_inputs = None
     try:
         reference, pristine = reference_problem(cell)
         params = cell.resolved_params or {**reference.method_defaults(cell.method), **cell.params}
@@ -168,7 +205,8 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
         method = make()
         reason = type(method).cannot_run(reference.private_copy())
         if reason:
-            return CellResult(cell.key, "skipped", reason, None, None, wall())
+            return CellResult(cell.key, "skipped", reason, None, None, wall()), None
+        probe_inputs = (reference, make, None)
         timed = []
         trajectory = None
         for run in range(1 + cell.timing_repeats):
@@ -176,12 +214,12 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
             again = _simulate_with_deadline(handed, method if run == 0 else make(), deadline)
             changed = changed_parts(pristine, problem_fingerprint(handed))
             if changed:
-                return failed(f"the method changed the problem it was handed: {', '.join(changed)}")
+                return failed(f"the method changed the problem it was handed: {', '.join(changed)}"), None
             if trajectory is None:
                 trajectory, diagnostics = again, _diagnostics(method)
                 continue
             if not np.array_equal(again.q, trajectory.q):
-                return failed("non-deterministic: a timing repeat gave other configurations")
+                return failed("non-deterministic: a timing repeat gave other configurations"), None
             timed.append(again.step_seconds)
         step_s = np.median(np.array(timed), axis=0) if timed else trajectory.step_seconds
         series = harness_series(reference, trajectory, step_s)
@@ -190,13 +228,14 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
         metrics["timed_runs"] = len(timed)
         bad = non_finite_metrics(metrics)
         if bad:
-            return failed(f"non-finite metric(s): {', '.join(f'{m} = {metrics[m]}' for m in bad)}")
-        return CellResult(cell.key, "ok", "", metrics, series, wall(), diagnostics, timed_on())
+            return failed(f"non-finite metric(s): {', '.join(f'{m} = {metrics[m]}' for m in bad)}"), probe_inputs
+        return (CellResult(cell.key, "ok", "", metrics, series, wall(), diagnostics, timed_on()),
+                (reference, make, trajectory.q))
     except CellTimeout as exc:
-        return CellResult(cell.key, "timeout", f"{exc} (limit {timeout:g} s)", None, None, wall())
+        return CellResult(cell.key, "timeout", f"{exc} (limit {timeout:g} s)", None, None, wall()), None
     except (MethodFailure, RedbenchError, ValueError, np.linalg.LinAlgError) as exc:
-        return failed(f"{type(exc).__name__}: {exc}")
+        return failed(f"{type(exc).__name__}: {exc}"), probe_inputs
     except Exception as exc:  # a bug in a method: a crashed cell, never a crashed run
         last = traceback.format_exc().strip().splitlines()[-3:]
         return CellResult(cell.key, "crashed", f"{type(exc).__name__}: {exc} | {' / '.join(last)}", None, None,
-                          wall())
+                          wall()), None

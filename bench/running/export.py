@@ -15,6 +15,16 @@ from redbench.running.store import Store
 ID_COLUMNS = ("scene", "method", "params", "repeat", "status", "message")
 # every parameter value used; where the method came from; what the method reported about itself
 PROVENANCE_COLUMNS = ("resolved_params", "method_origin", "diagnostics", "timed_on")  # timed_on: JSON
+# the perturbation probe (running.robustness): knife_edge True/False (empty: no probe, or it timed out), the
+# outcomes that flipped, how far (rad or m) the probe's trajectory moved from the nominal one
+ROBUSTNESS_COLUMNS = ("knife_edge", "knife_edge_flips", "probe_max_dq")
+
+
+def robustness_fields(record: dict | None) -> dict:
+    """The export's :data:`ROBUSTNESS_COLUMNS` of a cell's probe record."""
+    record = record or {}
+    return {"knife_edge": record.get("knife_edge"), "knife_edge_flips": " ".join(record.get("flips", [])),
+            "probe_max_dq": record.get("max_dq")}
 
 
 def cells_frame(directory: str | Path, all_runs: bool = False) -> pd.DataFrame:
@@ -29,9 +39,11 @@ def cells_frame(directory: str | Path, all_runs: bool = False) -> pd.DataFrame:
     finally:
         store.close()
     records = [{**{c: r[c] for c in ID_COLUMNS}, **{m: r["metrics"].get(m) for m in METRIC_COLUMNS},
+                **robustness_fields(r["robustness"]),
                 **{c: r[c] for c in PROVENANCE_COLUMNS if c != "timed_on"},
                 "timed_on": json.dumps(r["timed_on"], sort_keys=True) if r["timed_on"] else ""} for r in rows]
-    frame = pd.DataFrame.from_records(records, columns=[*ID_COLUMNS, *METRIC_COLUMNS, *PROVENANCE_COLUMNS])
+    frame = pd.DataFrame.from_records(records, columns=[*ID_COLUMNS, *METRIC_COLUMNS, *ROBUSTNESS_COLUMNS,
+                                                        *PROVENANCE_COLUMNS])
     return frame.sort_values(["scene", "method", "params", "repeat"], kind="stable").reset_index(drop=True)
 
 

@@ -251,16 +251,39 @@ def run_matrix(matrix: Matrix, out: str | Path, *, workers: int = 1, executor: s
         return _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progress, on_result)
 
 
-def timing_conditions(workers: int) -> dict:
-    """How busy the machine is for the step times: the 1-minute load average before the run, the
-    processors, the workers this run adds; contended when they exceed the free processors."""
+def timing_conditions(workers: int, load: float | None = None, during: float | None = None) -> dict:
+    """How busy the machine is for the step times: the 1-minute load average before the run (``load``, read
+    now if None) and, once it ended, during it (``during``, which counts the run's own workers), the processors,
+    the workers this run adds. Contended when the other work on the machine, ``max(load before, load during −
+    workers)``, leaves fewer free processors than the run has workers (half a processor of grace for the
+    load average's own noise): ``other + workers > cpus + 0.5``. One worker on two processors at a load of 8.4
+    is contended."""
     cpus = max_workers()
+    if load is None:
+        try:
+            load = os.getloadavg()[0]
+        except OSError:
+            load = 0.0
+    other = max(load, (during - workers) if during is not None else 0.0)
+    record = {"load_average_1min": round(load, 2), "cpus": cpus, "workers": workers,
+              "contended": other + workers > cpus + 0.5}
+    if during is not None:
+        record["load_average_1min_after"] = round(during, 2)
+    return record
+
+
+def _timing_after(store, run_id: int, env: dict) -> None:
+    """The run's timing conditions with the load at its end (``timing_conditions``'s ``during``), stored."""
     try:
-        load = os.getloadavg()[0]
+        during = os.getloadavg()[0]
     except OSError:
-        load = 0.0
-    free = max(1, round(cpus - load))
-    return {"load_average_1min": round(load, 2), "cpus": cpus, "workers": workers, "contended": workers > free}
+        return
+    before = env["timing"]
+    env["timing"] = timing_conditions(before["workers"], before["load_average_1min"], during)
+    try:
+        store.update_environment(run_id, env)
+    except sqlite3.Error:
+        pass  # the cells are stored; the conditions stay as recorded before the run
 
 
 def _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progress, on_result) -> RunSummary:
@@ -325,6 +348,8 @@ def _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progr
         results.close()
         if bar:
             bar.close()
+        if ran:
+            _timing_after(store, run_id, env)
         store.close()
     return RunSummary(out, len(matrix.cells), ran, len(matrix.cells) - len(todo), failures, interrupted, crashed,
                       caught)

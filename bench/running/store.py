@@ -30,7 +30,7 @@ CREATE TABLE IF NOT EXISTS runs (
 CREATE TABLE IF NOT EXISTS cells (
     key TEXT PRIMARY KEY, run_id INTEGER, scene TEXT, method TEXT, params TEXT, repeat INTEGER,
     status TEXT, message TEXT, metrics TEXT, wall_s REAL, finished REAL, code_version TEXT,
-    resolved_params TEXT, method_origin TEXT, diagnostics TEXT, timed_on TEXT);
+    resolved_params TEXT, method_origin TEXT, diagnostics TEXT, timed_on TEXT, robustness TEXT);
 CREATE TABLE IF NOT EXISTS series (
     key TEXT, step INTEGER, t REAL, q TEXT, target TEXT, end_point TEXT, d_min REAL, clearance REAL,
     h REAL, contacts INTEGER, step_s REAL, PRIMARY KEY (key, step));
@@ -56,7 +56,7 @@ REQUIRED_COLUMNS = {
 }
 # columns added after the first stores were written: (name, SQL type), added on open if missing
 ADDED_CELL_COLUMNS = (("resolved_params", "TEXT"), ("method_origin", "TEXT"), ("diagnostics", "TEXT"),
-                      ("timed_on", "TEXT"))
+                      ("timed_on", "TEXT"), ("robustness", "TEXT"))
 
 
 class Store:
@@ -122,6 +122,11 @@ class Store:
                                   [(run_id, c.key) for c in cells])
         return run_id
 
+    def update_environment(self, run_id: int, environment: dict) -> None:
+        """Replace run ``run_id``'s stored environment (its timing conditions, completed when it ends)."""
+        with self.conn:
+            self.conn.execute("UPDATE runs SET environment = ? WHERE id = ?", (json.dumps(environment), run_id))
+
     def finished_statuses(self) -> dict[str, str]:
         return dict(self.conn.execute("SELECT key, status FROM cells"))
 
@@ -132,13 +137,14 @@ class Store:
             self.conn.execute("DELETE FROM cell_series WHERE key = ?", (cell.key,))
             self.conn.execute(
                 "INSERT OR REPLACE INTO cells (key, run_id, scene, method, params, repeat, status, message, metrics, "
-                "wall_s, finished, code_version, resolved_params, method_origin, diagnostics, timed_on) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "wall_s, finished, code_version, resolved_params, method_origin, diagnostics, timed_on, robustness) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (cell.key, run_id, cell.scene, cell.method, canonical_params(cell.params), cell.repeat, result.status,
                  result.message, json.dumps(result.metrics) if result.metrics else None, result.wall_s, time.time(),
                  code_version, canonical_params(cell.resolved_params), cell.method_origin,
                  json.dumps(result.diagnostics, sort_keys=True) if result.diagnostics else None,
-                 json.dumps(result.timed_on, sort_keys=True) if result.timed_on else None))
+                 json.dumps(result.timed_on, sort_keys=True) if result.timed_on else None,
+                 json.dumps(result.robustness, sort_keys=True) if result.robustness else None))
             if result.series is not None and cell.keep_series:
                 s = result.series
                 blobs = [None if getattr(s, c) is None else
@@ -167,19 +173,20 @@ class Store:
         """Cell rows (of the matrix of run ``run_id``, or all), sorted by scene, method, params, repeat."""
         query = ("SELECT key, run_id, scene, method, params, repeat, status, message, metrics, wall_s, "
                  f"{self._column('resolved_params')}, {self._column('method_origin')}, {self._column('diagnostics')}, "
-                 f"{self._column('timed_on')} FROM cells")
+                 f"{self._column('timed_on')}, {self._column('robustness')} FROM cells")
         args: tuple = ()
         if run_id is not None:
             query += " WHERE key IN (SELECT key FROM run_cells WHERE run_id = ?)"
             args = (run_id,)
         rows = []
         for (key, produced_by, scene, method, params, repeat, status, message, metrics, wall_s, resolved,
-             origin, diagnostics, where) in self.conn.execute(query, args):
+             origin, diagnostics, where, robustness) in self.conn.execute(query, args):
             rows.append({"key": key, "run_id": produced_by, "scene": scene, "method": method, "params": params,
                          "repeat": repeat,
                          "status": status, "message": message or "", "metrics": json.loads(metrics) if metrics else {},
                          "wall_s": wall_s, "resolved_params": resolved or "", "method_origin": origin or "",
-                         "diagnostics": diagnostics or "", "timed_on": json.loads(where) if where else None})
+                         "diagnostics": diagnostics or "", "timed_on": json.loads(where) if where else None,
+                         "robustness": json.loads(robustness) if robustness else None})
         return sorted(rows, key=lambda r: (r["scene"], r["method"], r["params"], r["repeat"]))
 
     def write_optimum(self, scene: str, scene_digest: str, optimum, seconds: float) -> None:

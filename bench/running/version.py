@@ -11,6 +11,8 @@ from functools import cache
 from importlib import metadata
 from pathlib import Path
 
+from redbench.arithmetic import arithmetic
+
 # The packages whose source keys results, most specific first: in a checkout they are three
 # folders (bench/, methods/, robots/), in a wheel robots/ and methods/ sit inside redbench/.
 CODE_PACKAGES = ("redbench.robots", "redbench.methods", "redbench")
@@ -87,6 +89,7 @@ def environment() -> dict:
         "platform": platform.platform(),
         "libraries": versions,
         "blas": blas_threads(),
+        "arithmetic": arithmetic(),  # the BLAS kernel family asked for and run (redbench.arithmetic)
         "git_commit": _git("rev-parse", "HEAD"),
         "git_dirty": bool(status) if status is not None else None,
         "code_version": code_version(),

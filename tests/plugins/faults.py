@@ -63,3 +63,30 @@ class HangsInReset(_Still):
 
     def reset(self, problem, q0):
         time.sleep(3600)
+
+
+class Gated(_Still):
+    """A barrier for the Ctrl-C tests: every ``reset`` takes the next numbered token in the folder
+    ``$REDBENCH_TEST_GATE`` (an exclusive create, so workers in other processes count together); the first
+    ``open`` resets run as :class:`_Still`, every later one waits for an hour. A cell resets twice (its run and
+    its perturbation probe) when it has no timing repeats, so ``open = 4`` lets exactly two cells finish."""
+
+    name = "gated"
+    params = (*_Still.params, Param("open", int, 4, "", "resets that pass the gate", low=0),
+              Param("label", int, 0, "", "tells cells apart"))
+
+    def reset(self, problem, q0):
+        super().reset(problem, q0)
+        folder = os.environ["REDBENCH_TEST_GATE"]
+        token = 0
+        while True:
+            try:
+                os.close(os.open(os.path.join(folder, str(token)), os.O_CREAT | os.O_EXCL))
+                break
+            except FileExistsError:
+                token += 1
+        if token >= self.p["open"]:
+            time.sleep(3600)
+
+    def fault(self):
+        pass

@@ -1,17 +1,19 @@
 """Write tests/reference/trajectories.npz: every built-in method's configurations on every built-in
 scene it can run, at its defaults. Run once before a change meant to leave trajectories alone
-(an optimisation); tests/test_reference_trajectories.py then holds the code to them to 1e-12.
+(an optimisation), under the suite's fixed BLAS kernel family (``redbench.arithmetic``);
+tests/test_reference_trajectories.py then holds the code to them to 1e-12 under that family, and under another
+family to the tolerance derived there from the measured spread.
 
     .venv/bin/python tests/reference/make_trajectories.py
 """
 
 from pathlib import Path
 
-import numpy as np
+import numpy as np  # noqa: E402
 
-import redbench
-from redbench.method.registry import discover_methods, make_method
-from redbench.problem.scene import scene_names
+import redbench  # first: the suite's BLAS kernel family is fixed before numpy loads (redbench.arithmetic)
+from redbench.method.registry import discover_methods, make_method  # noqa: E402
+from redbench.problem.scene import scene_names  # noqa: E402
 
 BUILT_IN = ("stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp")
 # the QP IK's references were written with its sub-steps before the corrected rule became its default: they hold the
