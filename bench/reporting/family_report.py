@@ -225,8 +225,8 @@ def _knife_edge_table(fc: FamilyComparisons, adjusted: dict) -> Table | None:
                      _p(min(1.0, kept.p * factor)), verdict])
     return Table(f"Family {fc.family}: knife-edge instances (the cell's perturbation probe, q0 and every obstacle "
                  "moved by 1e-9, flipped its status, collision count or executability) per method; and each "
-                 "collision-free test again without the instances knife-edge for either method, with the Holm step of the full test, "
-                 "and whether its verdict survives",
+                 "collision-free test again without the instances knife-edge for either method, with the Holm step "
+                 "of the full test, and whether its verdict survives",
                  ["method or pair", "knife-edge instances", "difference without them [pp]", "McNemar p", "Holm p",
                   "verdict"], rows)
 
