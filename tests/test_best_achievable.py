@@ -290,3 +290,50 @@ def test_a_cell_that_leaves_q0s_branch_is_not_compared_with_its_optimum():
     assert why["qp"].startswith("NO: leaves q0's branch at sample 1")
     assert why["gpm"].startswith("NO: its branch is not checked")
     assert why["stepwise"] == "yes"
+
+
+def _scripted_convergence(monkeypatch, values: dict[int, float]):
+    """``converged`` on a scripted optimum per grid size (no dynamic programme): its stopping rule alone."""
+    from redbench.analysis import best_achievable as ba
+
+    class Level:
+        def refined(self):
+            return Level()
+
+    def solve(problem, objective, grid, landscape):
+        return ba.Optimum(objective, values[grid], grid, float("nan"), np.zeros((1, 1)), np.zeros(1), np.zeros(1),
+                          np.zeros(1), "test")
+
+    monkeypatch.setattr(ba, "solve", solve)
+    monkeypatch.setattr(ba, "_landscape", lambda problem, points: (Level(), None))
+    return ba.converged(None, "max_min_clearance", start=100)
+
+
+def test_one_agreement_does_not_stop_the_refinement(monkeypatch):
+    """panda-pose's sequence: the 100- and 199-point grids agree on 52.9 mm, both missing the corridor that gives
+    90.9 mm from 397 points on. Two agreements are needed: the result is the 793-point grid's 90.87 mm, its
+    bound the last change (0.03 mm); stopping after one agreement would give 52.9 mm."""
+    optimum = _scripted_convergence(monkeypatch, {100: 0.0529, 199: 0.0529, 397: 0.0909, 793: 0.09087,
+                                                  1585: 0.09087, 3169: 0.09087})
+    assert optimum.grid == 1585 and optimum.value == pytest.approx(0.09087)
+    assert optimum.bound == pytest.approx(0.0)
+    optimum = _scripted_convergence(monkeypatch, {100: 0.0529, 199: 0.0529, 397: 0.0909, 793: 0.09087,
+                                                  1585: 0.09090, 3169: 0.09090})
+    assert optimum.grid == 1585 and optimum.bound == pytest.approx(3e-5)
+
+
+def test_the_first_grid_is_at_most_half_the_self_motion_joints_step_apart():
+    """panda-pose: q7 (the self-motion joint) at its velocity limit moves v·dt per sample; the first grid's spacing
+    over q7's limits is at most half of that (by hand from the robot's limits and the scene's samples), which
+    needs more than the default 100 points here."""
+    import redbench
+    from redbench.analysis.best_achievable import START_GRID, first_grid, velocity_limits
+
+    problem = redbench.load_problem("panda-pose")
+    v, _ = velocity_limits(problem)
+    dt = float(np.min(np.diff(problem.samples.times)))
+    span = problem.robot.q_upper[6] - problem.robot.q_lower[6]
+    points = first_grid(problem)
+    assert points > START_GRID
+    assert span / (points - 1) <= 0.5 * v[6] * dt
+    assert span / (points - 2) > 0.5 * v[6] * dt * 0.99  # and not needlessly finer

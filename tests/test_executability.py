@@ -98,3 +98,41 @@ def test_a_scene_may_tighten_the_limits_but_not_loosen_them(tmp_path):
         with pytest.raises(SceneFileError) as err:
             load_problem(_scene(tmp_path, limits))
         assert fragment in str(err.value) and "limits" in err.value.key
+
+
+def test_limit_ratios_take_the_size_of_negative_motion_and_acceleration_alone_makes_it_not_executable():
+    """Joint 0 moves in the negative direction, q = −0.5 t² at dt = 0.1 over 1 s: |q̇| ≤ 0.5 · 19 · 0.1 = 0.95 and
+    |q̈| = 1 (by hand); joint 1 stays. Against velocity limits 1 and acceleration limits 0.5 the speed is within
+    its limit (0.95) and the acceleration beyond it (2.0): not executable as timed, by acceleration alone."""
+    t = np.linspace(0.0, 1.0, 11)
+    q = np.column_stack([-0.5 * t**2, np.zeros_like(t)])
+    limits = JointLimits("two", velocity=np.array([1.0, 1.0]), acceleration=np.array([0.5, 0.5]))
+    ratios = limit_ratios(t, q, limits)
+    assert ratios["velocity"] == pytest.approx(0.95) and ratios["acceleration"] == pytest.approx(2.0)
+    metrics = executability_metrics(t, q, limits)
+    assert metrics["speed_limit_ratio"] == pytest.approx(0.95) and metrics["executable_as_timed"] == 0.0
+    # the same motion mirrored: the same ratios
+    assert limit_ratios(t, -q, limits) == pytest.approx(ratios)
+
+
+def test_duration_ratio_is_the_time_optimal_duration_over_the_scenes_own():
+    """A straight 1.5 rad move of one joint over a 2 s scene with v = 1, a = 1: the rest-to-rest minimum is
+    d/v + v/a = 2.5 s (by hand), so duration_ratio = 2.5 / 2 = 1.25 (> 1: it must be slowed)."""
+    t = np.linspace(0.0, 2.0, 81)
+    q = (0.75 * t)[:, None]
+    metrics = executability_metrics(t, q, JointLimits("one", velocity=np.array([1.0]), acceleration=np.array([1.0])))
+    assert metrics["time_optimal_duration_s"] == pytest.approx(2.5, rel=0.01)
+    assert metrics["duration_ratio"] == pytest.approx(1.25, rel=0.01)
+
+
+def test_finite_differences_on_uneven_samples_by_hand():
+    """t = 0, 0.1, 0.3, 0.6 and q = 0, 1, 2, 4: q̇ = 1/0.1, 1/0.2, 2/0.3 = 10, 5, 6.667; q̈ = (5 − 10)/0.2,
+    (6.667 − 5)/0.3 = −25, 5.556; q⃛ = (5.556 + 25)/0.3 = 101.85 (each difference over the later interval)."""
+    from redbench.running.executability import finite_differences
+
+    t = np.array([0.0, 0.1, 0.3, 0.6])
+    q = np.array([0.0, 1.0, 2.0, 4.0])[:, None]
+    d = finite_differences(t, q)
+    np.testing.assert_allclose(d["velocity"][:, 0], [10.0, 5.0, 20.0 / 3.0])
+    np.testing.assert_allclose(d["acceleration"][:, 0], [-25.0, (20.0 / 3.0 - 5.0) / 0.3])
+    np.testing.assert_allclose(d["jerk"][:, 0], [((20.0 / 3.0 - 5.0) / 0.3 + 25.0) / 0.3])

@@ -237,3 +237,29 @@ def test_the_committed_family_section_is_recomputed_from_the_committed_export(tm
     for block in blocks:
         text = Document("x", [block]).markdown(tmp_path).split("\n", 2)[2]
         assert text.strip() in committed, text[:300]
+
+
+def test_a_difference_exactly_at_the_margin_is_decided_and_one_just_under_it_is_a_tie():
+    """The documented rule: a difference of at least the margin is a win (or a loss)."""
+    from redbench.reporting.family_stats import win_tie_loss
+
+    assert tuple(win_tie_loss(np.array([1e-4, -1e-4]), 1e-4)) == (1, 0, 1)
+    assert tuple(win_tie_loss(np.array([0.99e-4, -0.99e-4, 0.0]), 1e-4)) == (0, 3, 0)
+    assert tuple(win_tie_loss(np.array([1e-4, -1e-4]), 1e-4, higher_is_better=False)) == (1, 0, 1)
+
+
+def test_repeats_that_disagree_make_the_instance_neither_clear_nor_executable():
+    """An instance with two repeats, the first clear and executable, the second colliding and not executable:
+    "all repeats" folds it to not clear and not executable (an "any" fold would call it both)."""
+    from redbench.reporting.family_report import _executable_rate
+    from redbench.reporting.family_stats import instance_outcomes, wilson
+
+    cells = pd.DataFrame({"scene": ["f#0", "f#0", "f#1", "f#1"], "label": ["m"] * 4, "status": ["ok"] * 4,
+                          "repeat": [0, 1, 0, 1], "min_clearance_m": [0.01, -0.002, 0.02, 0.02],
+                          "collisions": [0, 3, 0, 0], "max_tracking_error_m": [1e-6] * 4,
+                          "initial_clearance_m": [0.05] * 4, "max_H": [1.0] * 4,
+                          "executable_as_timed": [1.0, 0.0, 1.0, 1.0]})
+    outcomes = instance_outcomes(cells).set_index("scene")
+    assert not outcomes.loc["f#0", "clear"] and outcomes.loc["f#1", "clear"]
+    assert outcomes.loc["f#0", "repeats"] == 2
+    assert _executable_rate(cells) == str(wilson(1, 2))  # f#1 only

@@ -218,3 +218,9 @@ def test_workers_are_capped_at_the_processors(tmp_path):
     matrix = fault_matrix(tmp_path, ["gpm"])
     proc = redbench("run", str(matrix), "--out", str(tmp_path / "out"), "--workers", "10000")
     assert proc.returncode == 0 and "--workers 10000 capped at" in proc.stderr
+
+
+def test_strict_counts_a_timeout_as_not_ok(tmp_path):
+    matrix = fault_matrix(tmp_path, ["hangs", "gpm"])
+    proc = redbench("run", str(matrix), "--out", str(tmp_path / "t"), "--timeout", "1", "--strict")
+    assert proc.returncode == 1 and "1 of the matrix's 2 stored cells are not ok (1 timeout) (--strict)" in proc.stderr

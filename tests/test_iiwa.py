@@ -172,3 +172,24 @@ def test_the_joint_windowed_predecessors_give_the_optimum_of_every_predecessor(m
     for objective, value in windowed.items():
         assert np.isfinite(value)
         assert best_achievable.solve(problem, objective, 161).value == pytest.approx(value, rel=1e-12, abs=1e-15)
+
+
+def test_the_reference_with_the_wrist_straight_above_the_shoulder_is_world_x():
+    """W straight above S: world z is parallel to u, so v is world x made perpendicular (module docstring): v = x,
+    u × v = y; an elbow out along +x has ψ = 0, one along +y ψ = π/2 (by hand); just off the vertical (more
+    than VERTICAL_EPS) world z is the reference again: z made perpendicular to a u leaning towards +x is −x, so ψ
+    jumps by π across the vertical (the README's known limit)."""
+    import math
+
+    from redbench.robots.iiwa_ik import SHOULDER, arm_angle, reference
+
+    u, v, w, length = reference(SHOULDER + np.array([0.0, 0.0, 0.5]))
+    np.testing.assert_allclose(u, [0.0, 0.0, 1.0], atol=1e-15)
+    np.testing.assert_allclose(v, [1.0, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(w, [0.0, 1.0, 0.0], atol=1e-15)
+    assert length == pytest.approx(0.5)
+    wrist = SHOULDER + np.array([0.0, 0.0, 0.5])
+    assert arm_angle(SHOULDER, SHOULDER + np.array([0.2, 0.0, 0.2]), wrist) == pytest.approx(0.0, abs=1e-12)
+    assert arm_angle(SHOULDER, SHOULDER + np.array([0.0, 0.2, 0.2]), wrist) == pytest.approx(math.pi / 2)
+    _, v_off, _, _ = reference(SHOULDER + np.array([1e-6, 0.0, 0.5]))
+    np.testing.assert_allclose(v_off, [-1.0, 0.0, 0.0], atol=1e-5)

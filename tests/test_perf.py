@@ -79,3 +79,13 @@ def test_perf_command_prints_and_writes_json(tmp_path):
     assert all(v > 0 for v in figures["ratios"].values())
     assert figures["methods"]["stepwise"]["cpu_median_us"] > 0 and "stepwise / floor (cpu)" in figures["ratios"]
     assert json.loads(out.read_text())["code_version"]
+
+
+def test_a_floor_whose_trajectory_is_not_finite_is_not_timed(monkeypatch):
+    """The same-work check must refuse a NaN gap (``gap > tol`` would let it through: NaN compares false)."""
+    from redbench.perf import timing
+
+    monkeypatch.setattr(timing, "floor_trajectory", lambda inputs, floor: np.full((201, 3), np.nan))
+    figures = timing.measure_scene("paper-s1", methods=("stepwise",), rounds=1)
+    assert "differs from the method by nan" in figures.floor_notes["stepwise"]
+    assert "stepwise" not in figures.floors

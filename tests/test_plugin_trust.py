@@ -61,6 +61,24 @@ def test_a_file_plugins_key_covers_the_local_modules_it_imports(tmp_path):
     assert run_matrix(load_matrix(matrix), tmp_path / "out", progress=False).ran == 1
 
 
+def test_a_file_plugins_key_covers_a_helper_inside_a_sub_package(tmp_path):
+    """A helper two folders down (``helpers/gains/value.py``, imported as a package) is covered too: editing
+    it reruns the plugin's cells."""
+    package = tmp_path / "helpers" / "gains"
+    package.mkdir(parents=True)
+    (tmp_path / "helpers" / "__init__.py").write_text("")
+    (package / "__init__.py").write_text("")
+    (package / "value.py").write_text("GAIN = 1.0\n")
+    (tmp_path / "scaled_sub.py").write_text(METHOD.format(helper="helpers.gains.value", name="scaled-sub"))
+    matrix = _matrix(tmp_path, "scaled-sub", "scaled_sub.py")
+    assert run_matrix(load_matrix(matrix), tmp_path / "out", progress=False).ran == 1
+    assert run_matrix(load_matrix(matrix), tmp_path / "out", progress=False).ran == 0
+    (package / "value.py").write_text("GAIN = 0.5\n")
+    for name in ("helpers.gains.value", "helpers.gains", "helpers"):
+        sys.modules.pop(name, None)
+    assert run_matrix(load_matrix(matrix), tmp_path / "out", progress=False).ran == 1
+
+
 def _install(tmp_path, monkeypatch, dist: str, entry: str, record: list[str] = ()) -> None:
     info = tmp_path / f"{dist}-0.1.dist-info"
     info.mkdir()

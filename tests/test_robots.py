@@ -116,3 +116,23 @@ def test_panda_is_seven_dof_with_capsules_and_tcp():
     assert sum(type(g.geometry).__name__ == "Capsule" for g in robot.collision_model.geometryObjects) == 13
     assert robot.self_motion_indices("xyz") == (2, 4, 5, 6)
     assert robot.manifold("xyz") is None
+
+
+def test_a_joint_dipping_past_its_limit_between_two_scan_points_splits_the_piece():
+    """q(θ) = (θ − 0.5005)² − 0.00025² above its lower limit 0 except on (0.50025, 0.50075): a gap of 0.5 mm,
+    narrower than the 1 mm scan stride and between two scan points (0.500 and 0.501, both feasible). The
+    stride's cubic Hermite interpolant (central-difference slopes: exact on a quadratic) dips below the limit,
+    so the stride is scanned again: two pieces, their ends at the gap's by hand to the bisection's tolerance."""
+    from redbench.robots.base import SEARCH_TOL, scanned_pieces
+
+    def joint(theta):
+        return (np.asarray(theta, float) - 0.5005) ** 2 - 0.00025**2
+
+    def many(thetas, branch):
+        q = joint(thetas)[:, None]
+        return np.where(q >= 0.0, q, np.nan)
+
+    pieces = scanned_pieces(many, lambda x, b: joint(x) >= 0.0, [0], 0.0, 1.0, np.array([0.0]), np.array([10.0]))
+    assert len(pieces) == 2
+    assert pieces[0].low == 0.0 and pieces[0].high == pytest.approx(0.50025, abs=2 * SEARCH_TOL)
+    assert pieces[1].low == pytest.approx(0.50075, abs=2 * SEARCH_TOL) and pieces[1].high == 1.0

@@ -103,3 +103,42 @@ def test_stepwise_closed_form_and_jacobian_tangents_give_the_same_trajectory(sce
     closed = redbench.simulate(problem, StepwiseSelfMotion(**params))
     jacobian = redbench.simulate(problem, ByJacobian(**params))
     np.testing.assert_allclose(closed.q, jacobian.q, rtol=0, atol=1e-12)
+
+
+def _qp_at_start(rule: str = "corrected"):
+    import redbench
+    from redbench.method.registry import make_method
+
+    problem = redbench.load_problem("paper-s1")
+    method = make_method("qp", problem, substep_rule=rule)
+    method.reset(problem.private_copy(), problem.q0.copy())
+    return problem, method
+
+
+def test_the_corrected_rule_keeps_each_joints_displacement_per_sample_within_v_max_dt():
+    """A 100 ms sample towards a target 30 mm away with every speed limit cut to 0.05 rad/s: the first QP
+    saturates at the limit and the corrections (the task error is still large) may not add to it: each joint
+    moves at most v_max·dt over the sample, corrections included (bounds that forgot the displacement already
+    moved would let a correction add another v_max·dt)."""
+    for direction in ([1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]):  # each joint pushed both ways
+        problem, method = _qp_at_start()
+        method.v_max = np.full(problem.robot.nq, 0.05)
+        dt = 0.1
+        start = method.q.copy()
+        q = method.step(method.previous_target + 0.03 * np.array(direction), dt, dt)
+        assert method.fallbacks == 0  # the corrections ran (no fallback to the fixed sub-steps)
+        assert np.all(np.abs(q - start) <= method.v_max * dt + 1e-12), direction
+        assert np.max(np.abs(q - start)) == pytest.approx(0.05 * dt, rel=1e-6)  # the bound binds
+
+
+def test_a_sample_no_longer_than_the_substep_is_one_qp():
+    problem, method = _qp_at_start()
+    calls = []
+    solve = method._solve
+    method._solve = lambda *a, **k: calls.append(1) or solve(*a, **k)
+    target = problem.target(problem.samples.points[1])
+    method.step(target, 0.01, 0.01)  # dt = substep: one QP, no correction
+    assert len(calls) == 1
+    calls.clear()
+    method.step(target, 0.015, 0.005)  # shorter still
+    assert len(calls) == 1
