@@ -10,9 +10,12 @@ constraint) may then take another way. The suite computes with one family on eve
 inherit it. A value already in the environment is kept (it is how a second machine is imitated) and
 recorded with every run, as is the family OpenBLAS actually runs (threadpoolctl).
 
-Measured on one machine (an AMD EPYC with AVX-512): numpy's own SIMD loops (``NPY_DISABLE_CPU_FEATURES``)
-and glibc's FMA variants of libm (``GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA``) change no reference
-trajectory; the kernel family changes 49 of 66.
+Measured on one machine (an AMD EPYC with AVX-512, whose OpenBLAS picks SkylakeX by itself): the kernel family
+changes 49 of the 65 reference trajectories, by up to 1.43e-9 rad; numpy's own SIMD loops
+(``NPY_DISABLE_CPU_FEATURES``) change none; glibc's libm without its FMA variants
+(``GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA``, as on a CPU older than any that runs Haswell kernels) moves 23
+by up to 4.1e-12 rad. A family's draw places obstacles through a finite difference of the path, which turns a
+kernel's last bits into 1e-10 m of an obstacle's centre, so drawn instances are cached per kernel family too.
 """
 
 from __future__ import annotations

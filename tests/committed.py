@@ -5,10 +5,11 @@ comparison of a fresh export with them.
 The comparison (``assert_same_non_timing``), per cell:
 
 * a cell the committed export marks knife-edge (its perturbation probe flipped an outcome,
-  ``redbench.running.robustness``): only its identity is compared;
-* every other cell: its outcomes exactly (status, collision count, executable as timed, message);
-* a cell whose probe trajectory stayed within ``DIVERGED_DQ`` (it did not take another way): every float
-  column too, at ``FLOAT_RTOL`` / ``FLOAT_ATOL`` under the suite's fixed kernel family and at
+  ``redbench.running.robustness``) or diverged (the probe's trajectory moved by more than ``DIVERGED_DQ``: it took
+  another way): only its identity is compared (every cell whose outcome changed between two kernel families
+  in the families run was one of these);
+* every robust cell (neither): its outcomes exactly (status, collision count, executable as timed, message),
+  and every float column, at ``FLOAT_RTOL`` / ``FLOAT_ATOL`` under the suite's fixed kernel family and at
   ``OTHER_FAMILY_RTOL`` / ``OTHER_FAMILY_ATOL`` under another one. Measured on the committed cells rerun under
   Sandybridge and SkylakeX kernels against Haswell's: see ``MEASURED`` below; the tolerances are ten times
   that or more.
@@ -25,15 +26,18 @@ import pandas as pd
 
 from redbench.arithmetic import arithmetic
 from redbench.running.metrics import TIMING_COLUMNS
-from redbench.running.robustness import DIVERGED_DQ
+from redbench.running.robustness import robust
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTCOME_COLUMNS = ("status", "collisions", "executable_as_timed", "message")
 PROBE_COLUMNS = ("knife_edge", "knife_edge_flips", "probe_max_dq")  # the probe's own record: not an outcome
 FLOAT_RTOL, FLOAT_ATOL = 1e-9, 1e-15  # the fixed family: the same bits, up to a tracking error's 1e-16 rounding
-# the largest differences measured between kernel families on the cells the tests rerun (relative, absolute)
-MEASURED = {"rtol": 1e-7, "atol": 1e-11}
-OTHER_FAMILY_RTOL, OTHER_FAMILY_ATOL = 1e-6, 1e-10
+# the largest differences measured between kernel families: every paper and spatial cell run under Sandybridge and
+# SkylakeX kernels against the committed Haswell ones (no outcome differed, no cell was knife-edge). Every float
+# column but the step times agreed within atol 1.7e-10 (max_orientation_error_rad of a peer's 1e-6 rad error,
+# Sandybridge) plus rtol 8.3e-7 (acceleration_limit_ratio, velocity_fluctuation); min_clearance_m within 1.0e-9 m
+MEASURED = {"rtol": 8.3e-7, "atol": 1.7e-10}
+OTHER_FAMILY_RTOL, OTHER_FAMILY_ATOL = 1e-5, 2e-9  # twelve times the measured spread
 
 
 def committed_text(relative: str, repo: Path = ROOT) -> str:
@@ -49,14 +53,13 @@ def committed_csv(relative: str, repo: Path = ROOT, **read_csv) -> pd.DataFrame:
     return pd.read_csv(io.StringIO(committed_text(relative, repo)), **read_csv)
 
 
-def _knife_edge(frame: pd.DataFrame) -> np.ndarray:
-    return frame["knife_edge"].astype(str).str.lower().eq("true").to_numpy() if "knife_edge" in frame else \
-        np.zeros(len(frame), bool)
-
-
-def _stable(frame: pd.DataFrame) -> np.ndarray:
-    dq = pd.to_numeric(frame.get("probe_max_dq", pd.Series(np.nan, index=frame.index)), errors="coerce")
-    return ~(dq > DIVERGED_DQ).to_numpy()
+def robust_rows(frame: pd.DataFrame) -> np.ndarray:
+    """Per row of an export, whether the cell is robust (``running.robustness.robust``); an export without the
+    probe's columns (written before it) has every cell robust."""
+    if "knife_edge" not in frame:
+        return np.ones(len(frame), bool)
+    dq = pd.to_numeric(frame["probe_max_dq"], errors="coerce")
+    return np.array([robust(k, d) for k, d in zip(frame["knife_edge"], dq)], bool)
 
 
 def assert_same_non_timing(fresh: pd.DataFrame, committed: pd.DataFrame) -> None:
@@ -64,14 +67,13 @@ def assert_same_non_timing(fresh: pd.DataFrame, committed: pd.DataFrame) -> None
     assert len(fresh) == len(committed)
     ids = ["scene", "method", "params", "repeat"]
     assert fresh[ids].astype(str).values.tolist() == committed[ids].astype(str).values.tolist()
-    robust = ~_knife_edge(committed)
-    stable = robust & _stable(committed)
+    robust = robust_rows(committed)
     fixed = arithmetic()["fixed_family"]
     rtol, atol = (FLOAT_RTOL, FLOAT_ATOL) if fixed else (OTHER_FAMILY_RTOL, OTHER_FAMILY_ATOL)
     for column in committed.columns:
         if column in TIMING_COLUMNS or column in ("timed_on", *PROBE_COLUMNS) or column in ids:
             continue
-        rows = robust if column in OUTCOME_COLUMNS or committed[column].dtype.kind not in "fi" else stable
+        rows = robust
         a, b = fresh.loc[rows, column], committed.loc[rows, column]
         if committed[column].dtype.kind in "fi" and column not in OUTCOME_COLUMNS:
             np.testing.assert_allclose(a.astype(float), b.astype(float), rtol=rtol, atol=atol,

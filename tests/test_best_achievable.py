@@ -337,3 +337,14 @@ def test_the_first_grid_is_at_most_half_the_self_motion_joints_step_apart():
     assert points > START_GRID
     assert span / (points - 1) <= 0.5 * v[6] * dt
     assert span / (points - 2) > 0.5 * v[6] * dt * 0.99  # and not needlessly finer
+
+
+def test_a_cell_within_the_bound_of_the_best_is_not_counted_above_it():
+    """Above the best means gap < −bound − 1 nm: a cell 0.5 bound above the best (the optimum's own convergence
+    estimate) is not counted, one 2 bounds above is, and without a bound only what exceeds the 1 nm a cell may lie
+    off the manifold counts."""
+    from redbench.reporting.best_gaps import above_the_best
+
+    bound = np.array([1e-5, 1e-5, 1e-5, 0.0, 0.0])
+    gap = np.array([-0.5e-5, -2e-5, 3e-3, -0.5e-9, -2e-9])
+    assert above_the_best(gap, bound) == 2

@@ -263,3 +263,32 @@ def test_repeats_that_disagree_make_the_instance_neither_clear_nor_executable():
     assert not outcomes.loc["f#0", "clear"] and outcomes.loc["f#1", "clear"]
     assert outcomes.loc["f#0", "repeats"] == 2
     assert _executable_rate(cells) == str(wilson(1, 2))  # f#1 only
+
+
+def test_a_verdict_resting_on_knife_edge_instances_does_not_survive_dropping_them():
+    """40 instances: stepwise clear on all; gpm collides on 12, 10 of them knife-edge for gpm. McNemar on 12
+    against 0 discordant pairs: p = 2 · 0.5¹² = 4.9e-4 (significant); on the 30 robust instances, 2 against 0:
+    p = 2 · 0.5² = 0.5, so the verdict does not survive; the method rows count 10 knife-edge instances for gpm and
+    none for stepwise."""
+    from redbench.reporting.family_report import _knife_edge_table, compared_families
+
+    rows = []
+    for i in range(40):
+        for label in ("stepwise", "gpm"):
+            hit = label == "gpm" and i < 12
+            rows.append({"scene": f"fam#{i}", "method": label, "label": label, "params": "{}", "repeat": 0,
+                         "status": "ok", "message": "", "min_clearance_m": -0.001 if hit else 0.01,
+                         "collisions": 3.0 if hit else 0.0, "max_tracking_error_m": 1e-6,
+                         "initial_clearance_m": 0.05, "max_H": 1.0, "knife_edge": label == "gpm" and i < 10,
+                         "probe_max_dq": 1e-9})
+    cells = pd.DataFrame(rows)
+    comparisons, adjusted, _ = compared_families(cells)
+    (fc,) = comparisons
+    (binary,) = fc.collision_free
+    assert binary.p == pytest.approx(2 * 0.5**12)
+    table = _knife_edge_table(fc, adjusted)
+    by_name = {row[0]: row for row in table.rows}
+    assert by_name["gpm"][1].startswith("10 knife-edge, 0 diverged of 40")
+    assert by_name["stepwise"][1].startswith("0 knife-edge, 0 diverged of 40")
+    pair = by_name["stepwise vs gpm"]
+    assert pair[1] == "10 of 40 dropped" and pair[3] == "0.5" and pair[5] == "does NOT survive"

@@ -54,3 +54,30 @@ def test_every_stored_cell_carries_its_probe(tmp_path):
     assert len(frame) >= 1 and frame.knife_edge.notna().all()
     # a smooth, exactly tracking method: the probe's trajectory stays within a small multiple of the perturbation
     assert (frame.probe_max_dq < 100 * PERTURBATION).all() and not frame.knife_edge.any()
+
+
+def test_robust_means_neither_knife_edge_nor_diverged():
+    from redbench.running.robustness import robust
+
+    assert robust(False, 1e-9) and robust("False", float("nan")) and robust(None, None)
+    assert not robust(True, 1e-9) and not robust("True", 1e-9)
+    assert not robust(False, 10 * DIVERGED_DQ) and robust(False, 0.5 * DIVERGED_DQ)
+
+
+def test_the_committed_comparison_skips_cells_that_are_not_robust_and_catches_a_robust_change():
+    """A fresh export against a committed one: a knife-edge or diverged cell may differ in anything but its
+    identity; a robust cell's collision count or clearance may not."""
+    import pandas as pd
+
+    from tests.committed import assert_same_non_timing
+
+    committed = pd.DataFrame({"scene": ["a", "b", "c"], "method": ["m"] * 3, "params": ["{}"] * 3, "repeat": [0] * 3,
+                              "status": ["ok"] * 3, "message": [""] * 3, "collisions": [0.0, 0.0, 0.0],
+                              "min_clearance_m": [0.01, 0.02, 0.03], "knife_edge": [True, False, False],
+                              "knife_edge_flips": ["collisions", "", ""], "probe_max_dq": [1e-9, 0.5, 1e-9]})
+    fresh = committed.assign(collisions=[4.0, 7.0, 0.0], min_clearance_m=[-0.01, -0.02, 0.03])
+    assert_same_non_timing(fresh, committed)  # a (knife-edge) and b (diverged) may change
+    with pytest.raises(AssertionError, match="collisions"):
+        assert_same_non_timing(fresh.assign(collisions=[4.0, 7.0, 1.0]), committed)
+    with pytest.raises(AssertionError, match="min_clearance_m"):
+        assert_same_non_timing(fresh.assign(min_clearance_m=[-0.01, -0.02, 0.0301]), committed)

@@ -195,6 +195,13 @@ def _paired_gap_view(family: str, gaps: pd.DataFrame, reference: str, figdir: Pa
                         "scales; hollow: a flagged cell, off the manifold or over the speed limit)")]
 
 
+def above_the_best(gap_m: np.ndarray, bound_m: np.ndarray) -> int:
+    """The comparable cells whose min clearance exceeds the best achievable by more than the optimum's bound and
+    the ``EXACT_TRACKING_M`` a cell may lie off the manifold: ``gap < −bound − 1 nm``. Must be 0 unless the
+    optimum is wrong (a check, not a result)."""
+    return int((np.asarray(gap_m, float) < -np.asarray(bound_m, float) - EXACT_TRACKING_M).sum())
+
+
 def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, reference: str | None = None) -> list:
     """A family's instances with a stored optimum: per method the comparable instances, the median gap with its
     order-statistic interval, the share within 0.1 mm of the best, and a box plot of the gaps; then the paired
@@ -210,7 +217,7 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
         within = int((comparable.gap_m <= AT_BEST_M).sum())
         # must be 0, the optimum's own check: a cell on the manifold to EXACT_TRACKING_M may be as far off it, so its
         # clearance may exceed the manifold's optimum by about that (the corrected QP: up to 7e-10 m)
-        beyond = int((comparable.gap_m < -comparable.bound_m - EXACT_TRACKING_M).sum())
+        beyond = above_the_best(comparable.gap_m, comparable.bound_m)
         rows.append([label, str(g.scene.nunique()), str(len(comparable)),
                      "–" if median != median else f"{median * 1e3:.3g} [{low * 1e3:.3g}, {high * 1e3:.3g}]",
                      f"{within}/{len(comparable)}" if len(comparable) else "–",

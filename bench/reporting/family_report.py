@@ -40,6 +40,7 @@ from redbench.reporting.family_stats import (  # noqa: E402
     wilson,
 )
 from redbench.running.metrics import PRACTICAL_MARGINS  # noqa: E402
+from redbench.running.robustness import DIVERGED_DQ  # noqa: E402
 
 # the clearance margins of the sensitivity table (m), beside the declared one
 SENSITIVITY_M = (0.0, 1e-4, 1e-3)
@@ -195,13 +196,16 @@ def _sensitivity_table(fc: FamilyComparisons) -> Table:
                  ["pair", *(f"margin {m * 1e3:g} mm" for m in SENSITIVITY_M)], rows)
 
 
-def knife_edge_scenes(cells: pd.DataFrame, labels: tuple[str, ...]) -> set[str]:
+def knife_edge_scenes(cells: pd.DataFrame, labels: tuple[str, ...], diverged_too: bool = False) -> set[str]:
     """The instances on which any repeat of any of ``labels`` is knife-edge (its perturbation probe flipped an
-    outcome: ``running.robustness``)."""
+    outcome: ``running.robustness``), and with ``diverged_too`` also those whose probe diverged (not robust)."""
     if "knife_edge" not in cells:
         return set()
-    marked = cells[cells.label.isin(labels) & cells.knife_edge.astype(str).str.lower().eq("true")]
-    return set(marked.scene)
+    chosen = cells[cells.label.isin(labels)]
+    flagged = chosen.knife_edge.astype(str).str.lower().eq("true")
+    if diverged_too and "probe_max_dq" in chosen:
+        flagged |= pd.to_numeric(chosen.probe_max_dq, errors="coerce") > DIVERGED_DQ
+    return set(chosen[flagged].scene)
 
 
 def _knife_edge_table(fc: FamilyComparisons, adjusted: dict) -> Table | None:
@@ -211,23 +215,27 @@ def _knife_edge_table(fc: FamilyComparisons, adjusted: dict) -> Table | None:
         return None
     rows = []
     for label, g in sorted(fc.cells.groupby("label"), key=lambda kv: kv[0]):
-        rows.append([label, f"{len(knife_edge_scenes(g, (label,)))} of {g.scene.nunique()}", "", "", "", ""])
+        knife = len(knife_edge_scenes(g, (label,)))
+        rows.append([label, f"{knife} knife-edge, {len(knife_edge_scenes(g, (label,), True)) - knife} diverged of "
+                            f"{g.scene.nunique()}", "", "", "", ""])
     for b in fc.collision_free:
-        dropped = knife_edge_scenes(fc.cells, (b.a, b.b))
+        dropped = knife_edge_scenes(fc.cells, (b.a, b.b), diverged_too=True)
         kept = paired_binary(fc.outcomes[~fc.outcomes.scene.isin(dropped)], b.a, b.b)
         before = adjusted[id(b)] < 0.05
         # the same Holm step as the full test had: its adjusted p over its raw p, applied to the kept test's p
         factor = adjusted[id(b)] / b.p if b.p > 0 else 1.0
         after = min(1.0, kept.p * factor) < 0.05 and (kept.difference > 0) == (b.difference > 0)
         verdict = ("no verdict to keep" if not before else "survives" if after else "does NOT survive")
-        rows.append([f"{b.a} vs {b.b}", f"{len(dropped)} dropped, {kept.n} kept",
+        rows.append([f"{b.a} vs {b.b}", f"{b.n - kept.n} of {b.n} dropped",
                      f"{_pp(kept.difference)} [{_pp(kept.low)}, {_pp(kept.high)}]", _p(kept.p),
                      _p(min(1.0, kept.p * factor)), verdict])
-    return Table(f"Family {fc.family}: knife-edge instances (the cell's perturbation probe, q0 and every obstacle "
-                 "moved by 1e-9, flipped its status, collision count or executability) per method; and each "
-                 "collision-free test again without the instances knife-edge for either method, with the Holm step "
-                 "of the full test, and whether its verdict survives",
-                 ["method or pair", "knife-edge instances", "difference without them [pp]", "McNemar p", "Holm p",
+    return Table(f"Family {fc.family}: per method, its knife-edge instances (the cell's perturbation probe, q0 and "
+                 "every obstacle moved by 1e-9, flipped its status, collision count or executability) and its "
+                 f"diverged ones (no outcome flipped, but the probe's trajectory moved by more than {DIVERGED_DQ:g}: "
+                 "another way); per pair, each collision-free test again on the robust instances only (neither "
+                 "knife-edge nor diverged for either method), with the Holm step of the full test, and whether its "
+                 "verdict survives",
+                 ["method or pair", "not robust instances", "difference without them [pp]", "McNemar p", "Holm p",
                   "verdict"], rows)
 
 

@@ -23,6 +23,7 @@ from redbench.reporting.machines import timing_machines
 from redbench.reporting.results_view import ResultsView
 from redbench.reporting.sgm import normalised_sgm
 from redbench.reporting.spatial_checks import spatial_checks
+from redbench.running.robustness import DIVERGED_DQ
 
 # (column, header, scale to the shown unit, lower is better)
 SCENE_COLUMNS = (
@@ -165,11 +166,16 @@ def knife_edge_blocks(cells: pd.DataFrame) -> list:
     if cells.empty or marked.isin(["true", "false"]).sum() == 0:
         return [Paragraph("No cell of this run was probed (the store predates the perturbation probe).")]
     probed = marked.isin(["true", "false"])
-    rows = [[label, str(int(probed[g.index].sum())), str(int(marked[g.index].eq("true").sum()))]
+    moved = pd.to_numeric(cells.get("probe_max_dq", pd.Series(np.nan, index=cells.index)), errors="coerce")
+    diverged = marked.ne("true") & (moved > DIVERGED_DQ)
+    rows = [[label, str(int(probed[g.index].sum())), str(int(marked[g.index].eq("true").sum())),
+             str(int(diverged[g.index].sum()))]
             for label, g in sorted(cells.groupby("label"), key=lambda kv: kv[0])]
     blocks: list = [Table("Knife-edge cells per method: an outcome (status, collision count, executable as timed) "
-                          "flipped when q0 and every obstacle moved by 1e-9 (rad or m)",
-                          ["method", "cells probed", "knife-edge"], rows)]
+                          "flipped when q0 and every obstacle moved by 1e-9 (rad or m); diverged: no outcome flipped "
+                          f"but the probe's trajectory moved by more than {DIVERGED_DQ:g} (another way, whose "
+                          "outcomes another machine may not share); the others are robust",
+                          ["method", "cells probed", "knife-edge", "diverged"], rows)]
     edge = cells[marked.eq("true")].sort_values(["scene", "label", "repeat"])
     if not edge.empty:
         shown = edge.head(MAX_FAILURES_SHOWN)

@@ -41,7 +41,8 @@ class ResultsView:
             rec["param_dict"] = json.loads(r["params"])
             rec["label"] = r["method"] + ("" if r["params"] == "{}" else " " + r["params"])
             rec.update({m: r["metrics"].get(m) for m in METRIC_COLUMNS})
-            rec["knife_edge"] = (r.get("robustness") or {}).get("knife_edge")  # the perturbation probe's mark
+            probe = r.get("robustness") or {}  # the perturbation probe (running.robustness)
+            rec["knife_edge"], rec["probe_max_dq"] = probe.get("knife_edge"), probe.get("max_dq")
             records.append(rec)
         return pd.DataFrame.from_records(records)
 

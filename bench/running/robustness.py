@@ -12,8 +12,11 @@ far below any difference a method's quality can be judged by.
 The cell is **knife-edge** when an outcome of the probe differs from the nominal run's: the status, the
 number of samples in collision (so "collision free" too) or "executable as timed". The probe also
 stores how far the trajectory moved, ``max_dq = max_k,j |q_probe − q_nominal|`` (rad or m); a cell whose
-trajectory moved more than ``DIVERGED_DQ`` (a thousand times δ) took another way without changing an
-outcome: its outcomes are held to the committed ones, its floats are not.
+trajectory moved more than ``DIVERGED_DQ`` (1e-4, a hundred thousand times δ) **diverged**: it took another
+way without changing an outcome this time, and on another machine it may. Measured on the families run: the
+probe moved 91 % of the 11 704 trajectories by less than 1e-7, and each of the 29 cells whose outcome changed
+between SkylakeX and Haswell kernels had moved by 0.02 or more (16 knife-edge, 13 diverged): a cell that is
+neither is **robust**, and only robust cells are held to the committed outcomes and floats.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numpy as np
 
 PERTURBATION = 1e-9  # rad (or m): the largest component of δ
 PROBE_SEED = 20_261_219
-DIVERGED_DQ = 1e-6  # rad (or m): a probe trajectory farther than this from the nominal one took another way
+DIVERGED_DQ = 1e-4  # rad (or m): a probe trajectory farther than this from the nominal one took another way
 OUTCOMES = ("status", "collisions", "executable_as_timed")
 
 
@@ -58,6 +61,13 @@ def probe_record(nominal_status: str, nominal_metrics: dict | None, nominal_q: n
         max_dq = float(np.max(np.abs(probe_q - nominal_q)))
     return {"perturbation": PERTURBATION, "probe_status": probe_status, "flips": flips, "knife_edge": bool(flips),
             "max_dq": max_dq}
+
+
+def robust(knife_edge, max_dq) -> bool:
+    """Neither knife-edge nor diverged (``knife_edge`` True/False/None or a CSV's text, ``max_dq`` a number or
+    NaN): the cells whose outcomes and floats are held to the committed ones."""
+    flagged = str(knife_edge).lower() == "true"
+    return not flagged and not (max_dq is not None and max_dq == max_dq and max_dq > DIVERGED_DQ)
 
 
 def diverged(record: dict | None) -> bool:
