@@ -62,6 +62,13 @@ def robust_rows(frame: pd.DataFrame) -> np.ndarray:
     return np.array([robust(k, d) for k, d in zip(frame["knife_edge"], dq)], bool)
 
 
+def _text(column: pd.Series) -> list[str]:
+    """A column as text, a missing value as '' (pandas keeps NaN through astype(str) for its string dtype), a
+    number as its float (a count read as 0 in one export and 0.0 in another is the same count)."""
+    return ["" if pd.isna(v) else repr(float(v)) if isinstance(v, (int, float, np.number)) else str(v)
+            for v in column.tolist()]
+
+
 def assert_same_non_timing(fresh: pd.DataFrame, committed: pd.DataFrame) -> None:
     """Every column but the step times and the probe's own record compared as the module docstring says."""
     assert len(fresh) == len(committed)
@@ -79,7 +86,7 @@ def assert_same_non_timing(fresh: pd.DataFrame, committed: pd.DataFrame) -> None
             np.testing.assert_allclose(a.astype(float), b.astype(float), rtol=rtol, atol=atol,
                                        err_msg=f"{column} ({'fixed' if fixed else 'another'} kernel family)")
         else:
-            got, want = a.astype(str).replace("nan", "").tolist(), b.astype(str).replace("nan", "").tolist()
+            got, want = _text(a), _text(b)
             wrong = [(committed.scene[i], committed.method[i], x, y)
                      for i, x, y in zip(committed.index[rows], got, want) if x != y]
             assert not wrong, f"{column}: {len(wrong)} robust cell(s) differ: {wrong[:5]}"
