@@ -198,13 +198,25 @@ def test_the_committed_family_results_are_reproduced(tmp_path):
     """The first ten instances of planar3r-near-path × the paper's methods, run afresh, equal
     results/families/cells.csv in every non-timing column, and the report judges the claims over the
     family (the share with its interval) from the store."""
+    # the built-ins only (stepwise, gpm*, qp): the peers on these instances are the peers matrix's subject. The
+    # families matrix's own planar group and timing, on its first ten instances only (a matrix naming all 1000
+    # would draw every instance of every family first: minutes on an empty instance cache)
+    import tomllib
+
     from redbench.reporting.report import build_report
     from redbench.running.export import export
+    from redbench.running.matrix import MATRICES_DIR
     from redbench.running.runner import run_matrix
     from tests.committed import assert_same_non_timing, committed_csv
 
-    # the built-ins only (stepwise, gpm*, qp): the peers on these instances are the peers matrix's subject
-    run_matrix(load_matrix("families", only="planar3r-near-path#?/[sgq]*"), tmp_path / "out", progress=False)
+    families = tomllib.loads((MATRICES_DIR / "families.toml").read_text())
+    (group,) = [g for g in families["groups"] if g["scenes"] == ["planar3r-near-path:1000"]]
+    methods = ", ".join(f'"{m}"' for m in group["methods"])
+    assert not group.get("params")
+    assert set(group["methods"]) == {"stepwise", "gpm", "gpm-adaptive", "gpm-improved", "qp"}
+    (tmp_path / "ten.toml").write_text(f'name = "ten"\ntiming_repeats = {families["timing_repeats"]}\n[[groups]]\n'
+                                       f'scenes = ["planar3r-near-path:10"]\nmethods = [{methods}]\n')
+    run_matrix(load_matrix(tmp_path / "ten.toml"), tmp_path / "out", progress=False)
     export(tmp_path / "out", csv=tmp_path / "cells.csv")
     fresh = pd.read_csv(tmp_path / "cells.csv")
     committed = committed_csv("results/families/cells.csv")

@@ -243,9 +243,13 @@ def test_a_difference_exactly_at_the_margin_is_decided_and_one_just_under_it_is_
     """The documented rule: a difference of at least the margin is a win (or a loss)."""
     from redbench.reporting.family_stats import win_tie_loss
 
-    assert tuple(win_tie_loss(np.array([1e-4, -1e-4]), 1e-4)) == (1, 0, 1)
-    assert tuple(win_tie_loss(np.array([0.99e-4, -0.99e-4, 0.0]), 1e-4)) == (0, 3, 0)
-    assert tuple(win_tie_loss(np.array([1e-4, -1e-4]), 1e-4, higher_is_better=False)) == (1, 0, 1)
+    def counts(*args, **kwargs):
+        got = win_tie_loss(*args, **kwargs)
+        return got.wins, got.ties, got.losses
+
+    assert counts(np.array([1e-4, -1e-4]), 1e-4) == (1, 0, 1)
+    assert counts(np.array([0.99e-4, -0.99e-4, 0.0]), 1e-4) == (0, 3, 0)
+    assert counts(np.array([1e-4, -1e-4]), 1e-4, higher_is_better=False) == (1, 0, 1)
 
 
 def test_repeats_that_disagree_make_the_instance_neither_clear_nor_executable():

@@ -85,7 +85,8 @@ def test_a_floor_whose_trajectory_is_not_finite_is_not_timed(monkeypatch):
     """The same-work check must refuse a NaN gap (``gap > tol`` would let it through: NaN compares false)."""
     from redbench.perf import timing
 
-    monkeypatch.setattr(timing, "floor_trajectory", lambda inputs, floor: np.full((201, 3), np.nan))
+    real = timing.floor_trajectory
+    monkeypatch.setattr(timing, "floor_trajectory", lambda inputs, floor: real(inputs, floor) * np.nan)
     figures = timing.measure_scene("paper-s1", methods=("stepwise",), rounds=1)
     assert "differs from the method by nan" in figures.floor_notes["stepwise"]
     assert "stepwise" not in figures.floors

@@ -66,17 +66,19 @@ class HangsInReset(_Still):
 
 
 class Gated(_Still):
-    """A barrier for the Ctrl-C tests: every ``reset`` takes the next numbered token in the folder
-    ``$REDBENCH_TEST_GATE`` (an exclusive create, so workers in other processes count together); the first
-    ``open`` resets run as :class:`_Still`, every later one waits for an hour. A cell resets twice (its run and
-    its perturbation probe) when it has no timing repeats, so ``open = 4`` lets exactly two cells finish."""
+    """A barrier for the Ctrl-C tests: a cell's own run (from the scene's q0, not its perturbation probe's)
+    takes the next numbered token in the folder ``$REDBENCH_TEST_GATE`` (an exclusive create, so workers in other
+    processes count together); the first ``open`` cells run as :class:`_Still`, and every later one waits for an
+    hour. So exactly ``open`` cells finish, whatever the order or the number of workers."""
 
     name = "gated"
-    params = (*_Still.params, Param("open", int, 4, "", "resets that pass the gate", low=0),
+    params = (*_Still.params, Param("open", int, 2, "", "cells that pass the gate", low=0),
               Param("label", int, 0, "", "tells cells apart"))
 
     def reset(self, problem, q0):
         super().reset(problem, q0)
+        if not np.array_equal(q0, problem.scene.q0):
+            return  # the perturbation probe of a cell that passed
         folder = os.environ["REDBENCH_TEST_GATE"]
         token = 0
         while True:
