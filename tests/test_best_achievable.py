@@ -121,9 +121,12 @@ def test_no_stepwise_run_within_the_step_limits_beats_the_optimum(scene, objecti
 
 
 @pytest.mark.slow
-def test_no_stepwise_run_beats_the_optimum_on_200_family_instances():
+def test_no_stepwise_run_beats_the_optimum_on_60_family_instances():
+    """The first 60 instances of planar3r-near-path (200 took two minutes of the suite's ten on an empty cache; the
+    main job's `redbench best` checks the first 200 of the committed store, and the report counts any cell above
+    its optimum)."""
     bad = []
-    for i in range(200):
+    for i in range(60):
         bad += _stepwise_within_the_best(load_problem(f"planar3r-near-path#{i}"), ("max_min_clearance",))
     assert bad == []
 
