@@ -26,7 +26,7 @@ import pandas as pd
 
 from redbench.arithmetic import arithmetic
 from redbench.running.metrics import TIMING_COLUMNS
-from redbench.running.robustness import robust
+from redbench.running.robustness import probe_flags
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTCOME_COLUMNS = ("status", "collisions", "executable_as_timed", "message")
@@ -58,8 +58,8 @@ def robust_rows(frame: pd.DataFrame) -> np.ndarray:
     probe's columns (written before it) has every cell robust."""
     if "knife_edge" not in frame:
         return np.ones(len(frame), bool)
-    dq = pd.to_numeric(frame["probe_max_dq"], errors="coerce")
-    return np.array([robust(k, d) for k, d in zip(frame["knife_edge"], dq)], bool)
+    knife, moved = probe_flags(frame["knife_edge"], pd.to_numeric(frame["probe_max_dq"], errors="coerce"))
+    return ~(knife | moved)
 
 
 def _text(column: pd.Series) -> list[str]:

@@ -40,7 +40,7 @@ from redbench.reporting.family_stats import (  # noqa: E402
     wilson,
 )
 from redbench.running.metrics import PRACTICAL_MARGINS  # noqa: E402
-from redbench.running.robustness import DIVERGED_DQ  # noqa: E402
+from redbench.running.robustness import DIVERGED_DQ, probe_flags  # noqa: E402
 
 # the clearance margins of the sensitivity table (m), beside the declared one
 SENSITIVITY_M = (0.0, 1e-4, 1e-3)
@@ -202,10 +202,8 @@ def knife_edge_scenes(cells: pd.DataFrame, labels: tuple[str, ...], diverged_too
     if "knife_edge" not in cells:
         return set()
     chosen = cells[cells.label.isin(labels)]
-    flagged = chosen.knife_edge.astype(str).str.lower().eq("true")
-    if diverged_too and "probe_max_dq" in chosen:
-        flagged |= pd.to_numeric(chosen.probe_max_dq, errors="coerce") > DIVERGED_DQ
-    return set(chosen[flagged].scene)
+    knife, moved = probe_flags(chosen.knife_edge, chosen.get("probe_max_dq", pd.Series(np.nan, index=chosen.index)))
+    return set(chosen[knife | (moved if diverged_too else False)].scene)
 
 
 def _knife_edge_table(fc: FamilyComparisons, adjusted: dict) -> Table | None:

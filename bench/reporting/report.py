@@ -23,7 +23,7 @@ from redbench.reporting.machines import timing_machines
 from redbench.reporting.results_view import ResultsView
 from redbench.reporting.sgm import normalised_sgm
 from redbench.reporting.spatial_checks import spatial_checks
-from redbench.running.robustness import DIVERGED_DQ
+from redbench.running.robustness import DIVERGED_DQ, probe_flags
 
 # (column, header, scale to the shown unit, lower is better)
 SCENE_COLUMNS = (
@@ -166,8 +166,8 @@ def knife_edge_blocks(cells: pd.DataFrame) -> list:
     if cells.empty or marked.isin(["true", "false"]).sum() == 0:
         return [Paragraph("No cell of this run was probed (the store predates the perturbation probe).")]
     probed = marked.isin(["true", "false"])
-    moved = pd.to_numeric(cells.get("probe_max_dq", pd.Series(np.nan, index=cells.index)), errors="coerce")
-    diverged = marked.ne("true") & (moved > DIVERGED_DQ)
+    _, moved = probe_flags(cells.knife_edge, cells.get("probe_max_dq", pd.Series(np.nan, index=cells.index)))
+    diverged = pd.Series(moved, index=cells.index)
     rows = [[label, str(int(probed[g.index].sum())), str(int(marked[g.index].eq("true").sum())),
              str(int(diverged[g.index].sum()))]
             for label, g in sorted(cells.groupby("label"), key=lambda kv: kv[0])]

@@ -153,6 +153,13 @@ def non_finite_metrics(metrics: dict) -> list[str]:
     return [name for name, value in metrics.items() if value is None or not math.isfinite(value)]
 
 
+def measured(problem, trajectory, step_s: np.ndarray) -> tuple[Series, dict]:
+    """The harness's series of a run and its metrics (a non-finite metric is left for the caller to refuse)."""
+    series = harness_series(problem, trajectory, step_s)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return series, compute_metrics(series, problem.robot.prismatic, problem.limits)
+
+
 def _probe(reference, make, deadline: float | None) -> tuple[str, dict | None, np.ndarray | None]:
     """The perturbation probe (``running.robustness``): the method run from the perturbed q0, measured by the
     harness. Returns ``(status, metrics, q)``; never raises for the method's failure."""
@@ -160,9 +167,7 @@ def _probe(reference, make, deadline: float | None) -> tuple[str, dict | None, n
     problem = reference.perturbed(*perturbation(reference.q0, lower, upper))
     try:
         trajectory = _simulate_with_deadline(problem.private_copy(), make(), deadline)
-        series = harness_series(problem, trajectory, np.zeros(len(trajectory.q)))
-        with np.errstate(over="ignore", invalid="ignore"):
-            metrics = compute_metrics(series, problem.robot.prismatic, problem.limits)
+        _, metrics = measured(problem, trajectory, np.zeros(len(trajectory.q)))
     except CellTimeout:
         return "timeout", None, None
     except (MethodFailure, RedbenchError, ValueError, np.linalg.LinAlgError):
@@ -222,9 +227,7 @@ def _nominal(cell: Cell, timeout: float | None, deadline: float | None, start: f
                 return failed("non-deterministic: a timing repeat gave other configurations"), None
             timed.append(again.step_seconds)
         step_s = np.median(np.array(timed), axis=0) if timed else trajectory.step_seconds
-        series = harness_series(reference, trajectory, step_s)
-        with np.errstate(over="ignore", invalid="ignore"):  # checked just below
-            metrics = compute_metrics(series, reference.robot.prismatic, reference.limits)
+        series, metrics = measured(reference, trajectory, step_s)
         metrics["timed_runs"] = len(timed)
         bad = non_finite_metrics(metrics)
         if bad:

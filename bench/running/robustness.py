@@ -63,11 +63,19 @@ def probe_record(nominal_status: str, nominal_metrics: dict | None, nominal_q: n
             "max_dq": max_dq}
 
 
+def probe_flags(knife_edge, max_dq) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell, ``(knife_edge, diverged)`` as booleans from an export's or a view's columns: ``knife_edge``
+    True/False/None (or a CSV's text), ``max_dq`` a number, None or NaN; diverged only where not knife-edge."""
+    knife = np.array([str(k).lower() == "true" for k in np.atleast_1d(np.asarray(knife_edge, dtype=object))])
+    moved = np.array([np.nan if d is None else float(d) for d in np.atleast_1d(np.asarray(max_dq, dtype=object))])
+    return knife, ~knife & (moved > DIVERGED_DQ)
+
+
 def robust(knife_edge, max_dq) -> bool:
-    """Neither knife-edge nor diverged (``knife_edge`` True/False/None or a CSV's text, ``max_dq`` a number or
-    NaN): the cells whose outcomes and floats are held to the committed ones."""
-    flagged = str(knife_edge).lower() == "true"
-    return not flagged and not (max_dq is not None and max_dq == max_dq and max_dq > DIVERGED_DQ)
+    """Neither knife-edge nor diverged (:func:`probe_flags` of one cell): the cells whose outcomes and floats are
+    held to the committed ones."""
+    knife, moved = probe_flags(knife_edge, max_dq)
+    return not (knife[0] or moved[0])
 
 
 def diverged(record: dict | None) -> bool:
