@@ -251,7 +251,7 @@ def test_the_mjcf_mink_runs_on_has_pinocchios_kinematics_and_geometry(scene):
     """The MJCF written for mink, against Pinocchio: the task site and every robot geom placed alike (to 1e-12 m
     and rad) at 20 random configurations, the obstacles where the scene puts them, and the same shape sizes."""
     mujoco = pytest.importorskip("mujoco")
-    from redbench.methods.mink_peer import mjcf_of
+    from redbench.methods.peers.mjcf import mjcf_of
 
     problem = redbench.load_problem(scene)
     text, robot_geoms, obstacles = mjcf_of(problem)

@@ -28,14 +28,9 @@ import numpy as np
 import pinocchio as pin
 
 from redbench import PERIOD_PARAM, MethodFailure, Param, Requirements
-from redbench.methods.peers import (
-    PEERS_HINT,
-    SubSteppedPeer,
-    _add_kinematic_urdf,
-    _position_index,
-    _task_position,
-    register_scene_geometry,
-)
+from redbench.methods.peers import PEERS_HINT
+from redbench.methods.peers.drake_plant import _add_kinematic_urdf, _position_index, register_scene_geometry
+from redbench.methods.peers.substeps import SubSteppedPeer, task_position
 
 
 @contextmanager
@@ -150,7 +145,7 @@ class DrakeDiffIKSystem(SubSteppedPeer):
         if isinstance(goal, pin.SE3):
             pose = self.make_pose(goal.homogeneous)
         else:
-            pose = self.make_pose(self.start.rotation(), _task_position(self.start.translation(), goal))
+            pose = self.make_pose(self.start.rotation(), task_position(self.start.translation(), goal))
         bus = self.make_bus()
         bus.Set(self.goal, self.make_value(pose))
         if dt not in self.systems:  # one per sub-step length (a scene's samples are evenly spaced: usually one)
