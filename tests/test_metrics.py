@@ -124,3 +124,29 @@ def test_a_zero_length_path_has_no_per_metre_figures(tmp_path):
     cells = ResultsView(tmp_path / "out").cells
     assert list(cells.status) == ["ok", "ok"]
     assert cells.joint_travel_per_m.isna().all() and cells.max_tracking_error_m.notna().all()
+
+
+def test_a_stall_is_counted_by_hand_only_while_the_target_moves():
+    """Joint motion per interval 0.1, 0, 0, 0, 0, 0, 0.1 with the target moving 1 cm per interval: the longest
+    stall is 5 intervals, which reaches the declared span (5); the same joints with the target still are no
+    stall. A 2 cm error is off the path (1 cm), 5 mm on it."""
+    q = np.array([[0.0], [0.1], [0.1], [0.1], [0.1], [0.1], [0.1], [0.2]])
+    t = np.arange(8) * 0.1
+    moving = np.column_stack([np.arange(8) * 0.01, np.zeros(8), np.zeros(8)])
+    m = compute_metrics(series(q=q, t=t, target=moving, end=moving + [0.0, 2e-2, 0.0]))
+    assert (m["longest_stall_samples"], m["stalled"], m["on_path"]) == (5, 1, 0)
+    still = np.zeros((8, 3))
+    m = compute_metrics(series(q=q, t=t, target=still, end=still + [0.0, 5e-3, 0.0]))
+    assert (m["longest_stall_samples"], m["stalled"], m["on_path"]) == (0, 0, 1)
+    q[4] += 1e-3  # one interval of motion splits the stall into 2 and 2
+    m = compute_metrics(series(q=q, t=t, target=moving, end=moving))
+    assert (m["longest_stall_samples"], m["stalled"]) == (2, 0)
+
+
+def test_a_pose_task_leaves_the_path_by_its_orientation_too():
+    from dataclasses import replace
+
+    t = np.arange(4) * 0.1
+    s = series(q=[[0.0], [0.1], [0.2], [0.3]], t=t)
+    assert compute_metrics(replace(s, orientation_error=np.array([0, 0.01, 0.04, 0.0])))["on_path"] == 1
+    assert compute_metrics(replace(s, orientation_error=np.array([0, 0.01, 0.06, 0.0])))["on_path"] == 0

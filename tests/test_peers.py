@@ -5,6 +5,7 @@ import importlib.util
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -309,3 +310,58 @@ def test_mink_keeps_clear_where_it_can_and_passes_the_conformance_kit():
     assert min(evaluator.raw_distances(q).min() for q in trajectory.q) > 0.0
     s2 = redbench.load_problem("paper-s2")
     redbench.check_method(lambda: make_method("mink", s2), s2, tracking_tolerance=1e-3)
+
+
+def test_drake_system_on_the_xarm_solves_its_first_qp_and_moves():
+    """The xArm's URDF has a world link: its base capsule, fixed to the world, is left out of Drake's geometry
+    (it was an obstacle to link 1, −57 mm at q0, and every QP was infeasible). The first sub-step's QP is solved
+    (no failure logged) and the arm moves towards the first target."""
+    pytest.importorskip("pydrake")
+    problem = redbench.load_problem("xarm7-reach")
+    method = make_method("drake-diffik-collision", problem)
+    method.reset(problem, problem.q0.copy())
+    samples = problem.samples
+    q = method.step(problem.sample_target(samples, 1), float(samples.times[1]), float(samples.times[1]))
+    assert method.diagnostics()["library_failures"] == 0
+    assert np.abs(q - problem.q0).max() > 1e-4
+
+
+def test_drake_system_counts_its_failed_qps_and_the_harness_marks_the_stall():
+    """The xArm scene with its obstacles shifted so that sphere 1 (50 mm radius) is centred on the TCP at q0 (a
+    scene file may not start in collision: ``Problem.perturbed`` moves the obstacles unchecked): no velocity
+    within the joint limits leaves it in one 10 ms step, so the system's QP fails and it returns zero velocity
+    (Drake's documented behaviour) at every sub-step. The method counts each failure (library_failures, the time
+    of the first) and holds still; the harness flags the cell stalled from the joint series alone."""
+    pytest.importorskip("pydrake")
+    from redbench.running.cell import harness_series
+    from redbench.running.metrics import compute_metrics
+
+    problem = redbench.load_problem("xarm7-reach")
+    tcp = problem.robot.task_value(problem.q0, "xyz")
+    problem = problem.perturbed(problem.q0, tcp - np.array([0.30, 0.22, 0.45]))
+    assert problem.distances().raw_distances(problem.q0).min() < -0.04
+    method = make_method("drake-diffik-collision", problem)
+    trajectory = redbench.simulate(problem, method)
+    reported = method.diagnostics()
+    assert reported["library_failures"] == 200 and reported["first_library_failure_s"] == pytest.approx(0.01)
+    m = compute_metrics(harness_series(problem, trajectory, trajectory.step_seconds), problem.robot.prismatic)
+    assert m["stalled"] == 1 and m["longest_stall_samples"] == 100
+
+
+def test_minks_collision_bound_scales_with_one_over_dt():
+    """scripts/mink-collision-bound.py, the reproduction in the README: mink 1.3.0 bounds a step's normal
+    displacement by gain·(d − d_min)/dt, against gain·(d − d_min) = 0.85 × 35 mm = 29.75 mm by hand. At dt = 1 s
+    the two agree and the sphere stops 10.25 mm from the plane; at 10 ms the bound is 100 times larger and one
+    step (the velocity limit's 100 mm) passes through the plane. If mink changes this, the README's finding and
+    the peers' departures are to be revisited."""
+    pytest.importorskip("mink")
+    import runpy
+
+    one_step = runpy.run_path(str(Path(__file__).parents[1] / "scripts" / "mink-collision-bound.py"))["one_step"]
+    bound, documented, step, after = one_step(1.0)
+    assert documented == pytest.approx(0.85 * 0.035, abs=1e-9)
+    assert bound == pytest.approx(documented, abs=1e-9) and step == pytest.approx(documented, abs=1e-6)
+    assert after == pytest.approx(0.040 - documented, abs=1e-6)
+    bound, documented, step, after = one_step(0.01)
+    assert bound == pytest.approx(documented / 0.01, rel=1e-9)
+    assert step == pytest.approx(0.1, abs=1e-6) and after < 0.0

@@ -17,6 +17,7 @@ from redbench.problem.instance_names import family_of
 from redbench.reporting import figures
 from redbench.reporting.best_gaps import best_achievable_blocks
 from redbench.reporting.claims import MISSING, evaluate_claims
+from redbench.reporting.comparable import TIE_MARGINS, comparable, marks, tied_best
 from redbench.reporting.document import Document, Figure, Heading, Link, Paragraph, Table
 from redbench.reporting.family_report import family_cells, family_section
 from redbench.reporting.machines import timing_machines
@@ -84,32 +85,35 @@ def fmt(x: float) -> str:
 
 
 def scene_table(cells: pd.DataFrame, scene: str) -> Table:
-    """Methods × metrics (median over repeats of ok cells), the best value of each column bold; a
-    column no cell of the scene has (prismatic metrics on an all-revolute robot, the orientation error
-    of a position task) is left out."""
+    """Methods × metrics (median over repeats of ok cells); the best value of each column among the comparable
+    rows bold, with every value that ties it (``reporting.comparable``); a row that left the path, stalled or
+    counted its library's failures says so beside its cells. A column no cell of the scene has (prismatic
+    metrics on an all-revolute robot, the orientation error of a position task) is left out."""
     group = cells[cells.scene == scene]
     columns = [c for c in SCENE_COLUMNS if c[0] in group and group[c[0]].notna().any()]
-    rows, values = [], []
+    rows, values, ranked = [], [], []
     for label, g in sorted(group.groupby("label"), key=lambda kv: kv[0]):
         ok = g[g.status == "ok"]
         status = f"{len(ok)}/{len(g)} ok" if len(ok) < len(g) else f"{len(g)} ok"
         if ok.empty:
             rows.append([label, status + ": " + g.status.iloc[0]] + ["–"] * len(columns))
             values.append([None] * len(columns))
+            ranked.append(False)
             continue
         med = [float(ok[col].median()) * scale for col, _, scale, _ in columns]
         values.append(med)
-        rows.append([label, status] + [fmt(v) for v in med])
-    for j, (_, _, _, lower) in enumerate(columns):
-        column = [v[j] for v in values if v[j] is not None and not math.isnan(v[j])]
-        if not column:
-            continue
-        best = min(column) if lower else max(column)
-        for i, v in enumerate(values):
-            if v[j] is not None and v[j] == best:
-                rows[i][2 + j] = f"**{rows[i][2 + j]}**"
-    return Table(f"Scene {scene}: median over repeats; best of each column in bold; * per-sample metric (depends on "
-                 "the sampling, compare within this scene only)",
+        ranked.append(bool(comparable(ok).all()))
+        rows.append([label, "; ".join([status, *marks(g)])] + [fmt(v) for v in med])
+    for j, (col, _, scale, lower) in enumerate(columns):
+        margin = TIE_MARGINS.get(col)
+        column = [v[j] if r else None for v, r in zip(values, ranked)]
+        for i in tied_best(column, lower, None if margin is None else margin * scale, fmt):
+            rows[i][2 + j] = f"**{rows[i][2 + j]}**"
+    return Table(f"Scene {scene}: median over repeats; in bold the best of each column among the rows that finished, "
+                 "stayed on the path and did not stall, with every value within its practical margin of it (1 mm of "
+                 "clearance; elsewhere the same printed value; none where all tie); rows off the path, stalled or "
+                 "with library failures are marked beside their cells and never bold; * per-sample metric (depends "
+                 "on the sampling, compare within this scene only)",
                  ["method", "cells"] + [h for _, h, _, _ in columns], rows)
 
 
@@ -122,12 +126,12 @@ def summary_table(cells: pd.DataFrame) -> Table:
     for col, _, shift in SUMMARY_METRICS:
         per_label: dict[str, list[float]] = {label: [] for label in labels}
         for _scene, g in ran.groupby("scene"):
-            ok = g[g.status == "ok"]
+            ok = g[comparable(g)]
             if ok.empty:
                 continue
             penalty = FAILURE_PENALTY * float(ok[col].max())
             for label, gl in g.groupby("label"):
-                okl = gl[gl.status == "ok"]
+                okl = gl[comparable(gl)]
                 per_label[label].append(float(okl[col].median()) if not okl.empty else penalty)
         sgm[col] = normalised_sgm({k: v for k, v in per_label.items() if v}, shift)
     rows = []
@@ -135,13 +139,15 @@ def summary_table(cells: pd.DataFrame) -> Table:
         g = ran[ran.label == label]
         ok = g.status == "ok"
         rows.append([label, str(g.scene.nunique()), str(len(g)), f"{100 * ok.mean():.0f}%",
-                     f"{100 * (ok & (g.collisions == 0)).mean():.0f}%"]
+                     f"{100 * comparable(g).mean():.0f}%", f"{100 * (ok & (g.collisions == 0)).mean():.0f}%"]
                     + [fmt(sgm[col].get(label, float("nan"))) for col, _, _ in SUMMARY_METRICS])
-    header = ["method", "scenes", "cells", "success", "collision free"] + [
+    header = ["method", "scenes", "cells", "success", "comparable", "collision free"] + [
         f"{h} (SGM ratio)" for _, h, _ in SUMMARY_METRICS]
-    return Table("Summary across scenes, per method and parameters over the scenes it ran: shifted geometric "
-                 f"mean normalised to the best (1.0 = best; a failed cell counts at {FAILURE_PENALTY:g} × the worst "
-                 "successful value on its scene; shifts: 1 µm, 1e-3 rad/s, 1e-3 rad/m, 1 µs). Only metrics that do "
+    return Table("Summary across scenes, per method and parameters over the scenes it ran (success: finished; "
+                 "comparable: finished, on the path and not stalled; collision free: finished with no sample in "
+                 "contact): shifted geometric mean normalised to the best (1.0 = best; a cell that is not comparable "
+                 f"counts at {FAILURE_PENALTY:g} × the worst comparable value on its scene, so it is never best; "
+                 "shifts: 1 µm, 1e-3 rad/s, 1e-3 rad/m, 1 µs). Only metrics that do "
                  "not depend on the sampling period are pooled across scenes of different periods: velocity "
                  "variation (total variation of each revolute joint's velocity) and joint travel per metre of path "
                  "stand in for the per-sample velocity fluctuation and RMS acceleration, which are compared within "

@@ -33,6 +33,7 @@ METRIC_COLUMNS = (
     "steps", "max_tracking_error_m", "rms_tracking_error_m", "max_orientation_error_rad", "min_clearance_m",
     "initial_clearance_m", "min_dmin_m", "collisions",
     *SMOOTHNESS_STEMS, *(f"{stem}_prismatic" for stem in SMOOTHNESS_STEMS),
+    "longest_stall_samples", "stalled", "on_path",
     "final_H", "max_H", "sum_H",
     "speed_limit_ratio", "acceleration_limit_ratio", "jerk_limit_ratio", "executable_as_timed",
     "time_optimal_duration_s", "duration_ratio",
@@ -48,6 +49,15 @@ PRACTICAL_MARGINS = {"min_clearance_m": 1e-3}
 # its framework; a runtime ratio within RUNTIME_TIE of 1 is a tie (claim 6)
 FLOOR_MARGIN = 1.3
 RUNTIME_TIE = 0.05
+# Comparable cells (``stalled``, ``on_path``): a cell that holds still while its target moves, or that leaves
+# the path, is shown and marked but never ranked best. Stalled: every joint moved at most STALL_STEP (rad or m) over
+# STALL_SPAN consecutive samples while the target moved more than STALL_STEP (m) in each. On the path: a max
+# tracking error within ON_PATH_M (the gain sweep's rule, scripts/gain-sweep) and, for a pose task, a max
+# orientation error within ON_PATH_RAD.
+STALL_STEP = 1e-9
+STALL_SPAN = 5
+ON_PATH_M = 1e-2
+ON_PATH_RAD = 5e-2
 # timed_runs: how many runs the step times are the median of (0: the one untimed run's own times, a
 # cell of a matrix that did not ask for timing); set by the harness, not computed from the series
 
@@ -118,6 +128,28 @@ def joint_travel_per_m(s: Series) -> float | None:
     return float(np.abs(np.diff(s.q, axis=0)).sum() / length) if length >= MIN_PATH_LENGTH_M else None
 
 
+def longest_stall(s: Series) -> int:
+    """The longest run of consecutive sample intervals k → k+1 in which ``max_j |q_{k+1,j} − q_{k,j}| ≤
+    STALL_STEP`` while ``‖x_{k+1} − x_k‖ > STALL_STEP``: the method held still while its target moved."""
+    if len(s.q) < 2:
+        return 0
+    held = (np.abs(np.diff(s.q, axis=0)).max(axis=1) <= STALL_STEP) & (
+        np.linalg.norm(np.diff(s.target, axis=0), axis=1) > STALL_STEP)
+    longest = run = 0
+    for still in held:
+        run = run + 1 if still else 0
+        longest = max(longest, run)
+    return longest
+
+
+def comparability(max_error: float, max_orientation_error: float | None, stall: int) -> dict[str, int]:
+    """``stalled`` (1 if the longest stall reaches ``STALL_SPAN`` samples) and ``on_path`` (1 if the max
+    tracking error is within ``ON_PATH_M`` and, where there is one, the max orientation error within
+    ``ON_PATH_RAD``)."""
+    on_path = max_error <= ON_PATH_M and (max_orientation_error is None or max_orientation_error <= ON_PATH_RAD)
+    return {"longest_stall_samples": int(stall), "stalled": int(stall >= STALL_SPAN), "on_path": int(on_path)}
+
+
 def _smoothness(s: Series) -> dict[str, float]:
     qd = joint_velocities(s)
     per_metre = joint_travel_per_m(s)
@@ -156,6 +188,8 @@ def compute_metrics(s: Series, prismatic: np.ndarray | None = None, limits=None)
         "min_dmin_m": float(s.d_min.min()),
         "collisions": int(np.count_nonzero(s.contacts > 0)),
     }
+    metrics.update(comparability(metrics["max_tracking_error_m"], metrics.get("max_orientation_error_rad"),
+                                 longest_stall(s)))
     if (~prismatic).any():
         metrics.update(_smoothness(_joints(s, ~prismatic)))
     if prismatic.any():

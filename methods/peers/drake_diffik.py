@@ -8,6 +8,7 @@ import pinocchio as pin
 from redbench import PERIOD_PARAM, MethodFailure, Param, Requirements
 from redbench.methods.peers import PEERS_HINT
 from redbench.methods.peers.drake_plant import drake_kinematic_plant
+from redbench.methods.peers.failures import LibraryFailures
 from redbench.methods.peers.substeps import SubSteppedPeer, task_position
 
 
@@ -21,7 +22,7 @@ class DrakeDiffIK(SubSteppedPeer):
         "QP IK and pink; at one solve per 100 ms sample S1's error is 0.164 mm instead of 0.0016 mm (the peers "
         "matrix runs both)",
         "kStuck integrates the velocity returned, as Drake's DifferentialInverseKinematicsIntegrator does (counted "
-        "in the diagnostics); kNoSolution fails the cell",
+        "as library_failures beside the metrics); kNoSolution fails the cell",
         "no obstacles: DoDifferentialInverseKinematics has no collision constraint",
     )
     params = (
@@ -55,7 +56,7 @@ class DrakeDiffIK(SubSteppedPeer):
         self.params.set_end_effector_velocity_flag(flags[problem.task_space])
         self.solved = DifferentialInverseKinematicsStatus.kSolutionFound
         self.stuck = DifferentialInverseKinematicsStatus.kStuck
-        self.stuck_steps = 0
+        self.failures = LibraryFailures()
         self.problem = problem
         self.previous = problem.target(problem.path.start)
         self.positions = np.zeros(n)
@@ -65,8 +66,9 @@ class DrakeDiffIK(SubSteppedPeer):
         self.start = self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), self.frame)
 
     def diagnostics(self) -> dict[str, float]:
-        """The sub-steps at which Drake reported ``kStuck`` (and the velocity it returned was integrated)."""
-        return {"stuck_steps": self.stuck_steps}
+        """The sub-steps at which Drake reported ``kStuck`` (and the velocity it returned was integrated):
+        ``library_failures`` and the time of the first."""
+        return self.failures.diagnostics()
 
     def current(self) -> np.ndarray:
         return self.positions[self.index].copy()
@@ -86,7 +88,7 @@ class DrakeDiffIK(SubSteppedPeer):
         self.plant.SetPositions(self.context, self.positions)
         result = DoDifferentialInverseKinematics(self.plant, self.context, desired, self.frame, self.params)
         if result.status == self.stuck:
-            self.stuck_steps += 1
+            self.failures.record(t, "kStuck")
         elif result.status != self.solved:
             raise MethodFailure(f"Drake DiffIK: {result.status.name} at t = {t:.4g} s")
         self.positions = self.positions + np.asarray(result.joint_velocities) * dt

@@ -18,7 +18,13 @@ class DrakeIK(Method):
                "|q - q_prev|^2, warm start (H_v not expressed)")
     requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
     departures = (
-        "minimum distance 0.2 mm and influence 20 mm: the QP IK's d_s and d_i (Drake's examples choose their own)",
+        "minimum distance 0.2 mm and influence distance 20 mm: the QP IK's d_s and d_i (Drake's examples choose "
+        "their own bound; its influence offset defaults to 10 mm beyond the bound, here 19.8 mm so the influence "
+        "distance is 20 mm)",
+        "no joint-velocity bound: InverseKinematics is position-level and Drake's IK examples add none (the "
+        "harness's executability metrics judge the speed of every method alike)",
+        "a SNOPT (or IPOPT) result other than success fails the cell with its words, no retry from another guess "
+        "(Drake's examples do not retry; on iiwa-shelf SNOPT stops at its default iteration limit)",
         "the position constraint a box of ±1e-7 m and the orientation within 1e-6 rad (exact IK within SNOPT's "
         "tolerances)",
     )
@@ -26,7 +32,8 @@ class DrakeIK(Method):
         Param("solver", str, "snopt", "", "snopt or ipopt (both in the drake wheel)", choices=("snopt", "ipopt")),
         Param("min_distance", float, 2e-4, "m", "lower bound on every robot-obstacle distance (the QP IK's d_s)",
               low=0.0),
-        Param("influence", float, 0.02, "m", "distance beyond which a pair is ignored (the QP IK's d_i)", low=1e-6),
+        Param("influence", float, 0.02, "m", "distance beyond which a pair is ignored (the QP IK's d_i; more than "
+              "min_distance)", low=1e-6),
         Param("tolerance", float, 1e-7, "m", "half-width of the position constraint box", low=0.0),
         PERIOD_PARAM,
     )
@@ -71,7 +78,11 @@ class DrakeIK(Method):
         unbounded = np.full(3, np.inf)
         self.position = self.ik.AddPositionConstraint(self.frame, np.zeros(3), plant.world_frame(), -unbounded,
                                                       unbounded)
-        self.ik.AddMinimumDistanceLowerBoundConstraint(p["min_distance"], p["influence"])
+        if p["influence"] <= p["min_distance"]:
+            raise MethodFailure(f"drake-ik: influence {p['influence']:g} m must exceed min_distance "
+                                f"{p['min_distance']:g} m")
+        # Drake's second argument is the offset of the influence distance beyond the bound
+        self.ik.AddMinimumDistanceLowerBoundConstraint(p["min_distance"], p["influence"] - p["min_distance"])
         self.program = self.ik.get_mutable_prog()
         self.cost = self.program.AddQuadraticErrorCost(np.eye(len(self.positions)), self.positions, self.q)
         self.orientation = None

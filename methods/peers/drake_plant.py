@@ -84,13 +84,18 @@ def _drake_shape(shape, minimum_radius: float = 1e-6):
 
 def register_scene_geometry(plant, problem) -> list:
     """Register the robot's own coal shapes on its Drake bodies and the scene's obstacles on the world body
-    (``_drake_shape``), before ``Finalize``; returns the robot's geometry ids."""
+    (``_drake_shape``), before ``Finalize``; returns the robot's geometry ids. A shape fixed to the world (on
+    no joint: a base, a pedestal) is left out: no motion changes its distances, and where the URDF has a
+    ``world`` link Drake takes its body for the world itself, so the shape would be an obstacle to the arm
+    (the xArm's base capsule against its link 1, −57 mm at q0, an infeasible collision constraint)."""
     from pydrake.math import RigidTransform
     from pydrake.multibody.plant import CoulombFriction
 
     robot, friction = problem.robot, CoulombFriction(0.5, 0.5)
     robot_ids = []
     for i, geom in enumerate(robot.collision_model.geometryObjects):  # the robot's own coal shapes
+        if geom.parentJoint == 0:
+            continue
         body_frame = next(f for f in robot.model.frames if f.parentJoint == geom.parentJoint and f.type == pin.BODY)
         X = body_frame.placement.actInv(geom.placement)
         robot_ids.append(plant.RegisterCollisionGeometry(

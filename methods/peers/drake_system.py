@@ -30,7 +30,10 @@ import pinocchio as pin
 from redbench import PERIOD_PARAM, MethodFailure, Param, Requirements
 from redbench.methods.peers import PEERS_HINT
 from redbench.methods.peers.drake_plant import _add_kinematic_urdf, _position_index, register_scene_geometry
+from redbench.methods.peers.failures import DrakeLogWatch, LibraryFailures
 from redbench.methods.peers.substeps import SubSteppedPeer, task_position
+
+QP_FAILED = "QP failed to solve"  # the system's log line when its QP fails and it returns zero velocity
 
 
 @contextmanager
@@ -56,9 +59,16 @@ class DrakeDiffIKSystem(SubSteppedPeer):
     departures = (
         "cartesian_qp_weight 1e4 (Drake's default 1): at 1 the posture term pulls S1's end point 12.9 mm off the "
         "path; the same weight on every scene",
-        "safety and influence distances 0.2 mm and 20 mm (Drake's defaults 0 and unbounded): the QP IK's d_s and d_i",
+        "safety and influence distances 0.2 mm and 20 mm (Drake's defaults 0 and unbounded): the QP IK's d_s and "
+        "d_i; the peers and spatial matrices also run the system at Drake's defaults (weight 1, distances 0 and "
+        "unbounded), beside",
         "10 ms clock (Drake's time_step is the user's): the QP IK's sub-step, towards interpolated targets",
-        "robot-robot pairs filtered out of the collision checker: the suite measures robot-obstacle pairs only",
+        "robot-robot pairs filtered out of the collision checker: the suite measures robot-obstacle pairs only; "
+        "shapes fixed to the world (a base) left out, as drake-ik's filter leaves them out of its pairs",
+        "no Cartesian velocity clamp (Vd_TG_limit has no default in Drake; the pose error over one 10 ms step is "
+        "asked for in full, as of pink's and mink's frame tasks at gain 1)",
+        "a sub-step whose QP fails returns zero velocity (Drake's behaviour, kept): counted as library_failures "
+        "beside the metrics, and a cell that holds still while the target moves is flagged stalled",
     )
     params = (
         Param("cartesian_weight", float, 1e4, "", "G: the least-squares Cartesian cost's weight", low=0.0),
@@ -136,6 +146,12 @@ class DrakeDiffIKSystem(SubSteppedPeer):
         self.goal, self.problem = goal, problem
         self.make_pose, self.make_bus, self.make_value = RigidTransform, BusValue, AbstractValue.Make
         self.previous = problem.target(problem.path.start)
+        self.failures, self.watch = LibraryFailures(), DrakeLogWatch(QP_FAILED)
+
+    def diagnostics(self) -> dict[str, float]:
+        """The sub-steps at which the system's QP failed and it returned zero velocity (its documented
+        behaviour): ``library_failures`` and the time of the first."""
+        return self.failures.diagnostics()
 
     def current(self) -> np.ndarray:
         return self.positions[self.index].copy()
@@ -154,10 +170,12 @@ class DrakeDiffIKSystem(SubSteppedPeer):
         system.get_input_port_desired_cartesian_poses().FixValue(context, bus)
         system.get_input_port_position().FixValue(context, self.positions)
         try:
-            with _quiet_stdout():
+            with _quiet_stdout(), self.watch:
                 velocity = np.asarray(system.get_output_port_commanded_velocity().Eval(context))
         except RuntimeError as exc:
             raise MethodFailure(f"Drake DifferentialInverseKinematicsSystem: {exc} at t = {t:.4g} s") from None
         if not np.all(np.isfinite(velocity)):
             raise MethodFailure(f"Drake DifferentialInverseKinematicsSystem: no velocity at t = {t:.4g} s")
+        for words in self.watch.take():
+            self.failures.record(t, words.split(";")[0])
         self.positions = self.positions + velocity * dt

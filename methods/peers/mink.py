@@ -33,7 +33,12 @@ class MinkIK(SubSteppedPeer):
         "the robot compiled from its Pinocchio model into MJCF with the robot's coal shapes as geoms (mink's users "
         "bring an MJCF): the same kinematics, checked against Pinocchio's FK",
         "CollisionAvoidanceLimit minimum distance 0.2 mm and detection distance 20 mm (mink's defaults 5 mm and "
-        "10 mm): the QP IK's d_s and d_i",
+        "10 mm): the QP IK's d_s and d_i; the peers and spatial matrices also run mink at its defaults, beside. "
+        "mink 1.3.0 bounds a step's normal displacement by gain·(d − d_min)/dt while its variable is the "
+        "displacement, so at 10 ms a step may close 85 times the remaining margin (README, Peers; "
+        "scripts/mink-collision-bound.py): the 5 mm minimum distance is the buffer that absorbs it",
+        "VelocityLimit at the robot's published joint velocity limits (mink's default limit is its "
+        "ConfigurationLimit alone; its arm examples add a VelocityLimit), as the QP IK and pink are bounded",
         "10 ms sub-steps towards interpolated targets (mink integrates one solve_ik per call): as the QP IK and pink",
         "posture task towards q0 at cost 1e-3 and solver daqp: pink's set-up here (mink's examples add a posture "
         "task; its cost is the user's)",

@@ -36,7 +36,9 @@ class PinkIK(SubSteppedPeer):
         "SelfCollisionBarrier safe_displacement_gain 0 (pink's default 1.0): at 1.0 the safe displacement pulls the "
         "arm off the path, S1 and S2 end-point errors 54.9 and 64.5 mm",
         "barrier gain 10 (pink's default 1.0): at 1.0 the barrier stalls the window task",
-        "barrier d_min 0.2 mm (pink's default 20 mm): the QP IK's d_s, so both keep the same distance",
+        "barrier d_min 0.2 mm (pink's default 20 mm): the QP IK's d_s, so both keep the same distance; the peers "
+        "and spatial matrices also run pink at its barrier's defaults (gain 1, safe displacement gain 1, d_min "
+        "20 mm), beside",
         "10 ms sub-steps towards interpolated targets (pink integrates one solve_ik per call): as the QP IK, on "
         "scenes sampled at 100 ms",
         "posture task towards q0 at cost 1e-3 (pink's examples add a posture task; its cost is the user's)",

@@ -59,7 +59,7 @@ def metric_unit(name: str) -> str:
     for suffix, unit in (("_m", "m"), ("_s", "s"), ("_rad", "rad")):
         if name.endswith(suffix):
             return unit
-    if name == "collisions":
+    if name in ("collisions", "longest_stall_samples"):
         return "samples"
     return ""  # steps, timed_runs, final_H, max_H
 
@@ -70,7 +70,9 @@ STEP_TIMES = ("median_step_s", "p90_step_s")
 # errors that span decades across methods (1e-13 to 1e-2 m): their distributions on a log scale by default
 LOG_BY_DEFAULT = ("max_tracking_error_m", "rms_tracking_error_m", "max_orientation_error_rad", "median_step_s",
                   "p90_step_s", "total_s")
-LABELS = {"final_H": "final H_v", "max_H": "max H_v", "sum_H": "Σ H_v", "min_dmin_m": "min d_min",
+LABELS = {"stalled": "stalled (1: yes)", "on_path": "on the path (1: yes)",
+          "longest_stall_samples": "longest stall", "final_H": "final H_v", "max_H": "max H_v", "sum_H": "Σ H_v",
+          "min_dmin_m": "min d_min",
           "executable_as_timed": "executable as timed (1: yes)", "timed_runs": "timed runs",
           "rms_tracking_error_m": "RMS tracking error", "rms_joint_acceleration": "RMS joint acceleration",
           "joint_travel_per_m": "joint travel per metre of path", "median_step_s": "median step time",
