@@ -141,6 +141,11 @@ class QPIK(VelocityMethod):
     name = "qp"
     summary = "QP differential IK (qpsolvers): limits and velocity dampers from coal distances"
     requires = Requirements(dependencies=("qpsolvers",))
+    like_for_like = ({"substep_rule": "fixed"},
+                     "the default corrected rule adds, per sample, up to 3 Newton-type QPs at the sample that no peer "
+                     "is given: its row answers 'how well does the QP IK as shipped track'; the fixed rule sub-steps "
+                     "at 10 ms towards interpolated targets as pink, mink and Drake's DiffIK do: its row answers 'how "
+                     "does the QP formulation compare with the peers' like for like'")
     params = (
         Param("solver", str, DEFAULT_SOLVER, "", "any qpsolvers solver installed here (default daqp where installed)"),
         Param("feedback", float, 5.0, "1/s", "gain K on the task error (keep K·dt ≤ 1)", low=0.0),

@@ -105,6 +105,9 @@ class Method(ABC):
         summary: one line shown by ``redbench list methods`` and in reports.
         departures: for a method that wraps a library (a peer), each place where its set-up departs from the
             library's documented defaults or examples, and why (shown in reports); empty where none.
+        like_for_like: where the method has a rule the peers lack, the parameters of its like-for-like row and
+            what each row answers, ``({"param": value}, "sentence")``; the reports print both rows side by side
+            (None where there is no such rule).
         params: the parameters, validated at construction into ``self.p`` (name → value).
         requires: what the method needs (:class:`Requirements`).
 
@@ -117,6 +120,7 @@ class Method(ABC):
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     departures: ClassVar[tuple[str, ...]] = ()
+    like_for_like: ClassVar[tuple[dict, str] | None] = None
     params: ClassVar[tuple[Param, ...]] = ()
     requires: ClassVar[Requirements] = Requirements()
 

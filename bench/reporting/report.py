@@ -272,6 +272,33 @@ def departures_table(view: ResultsView) -> Table | None:
                  ["method", "departure and reason"], rows)
 
 
+def like_for_like_table(view: ResultsView, cells: pd.DataFrame) -> Table | None:
+    """Where a method has a rule the peers lack (``Method.like_for_like``) and the run has both its default and
+    its like-for-like row: the two rows' labels, their median max tracking error over the scenes both ran, and
+    which comparison each answers; None where there is no such pair."""
+    declared = view.run["environment"].get("method_like_for_like", {})
+    rows = []
+    for method, (params, sentence) in sorted(declared.items()):
+        default = cells[(cells.method == method) & (cells.params == "{}")]
+        like = cells[(cells.method == method) & (cells.param_dict.map(lambda d, p=params: d == p))]
+        if default.empty or like.empty:
+            continue
+        scenes = sorted(set(default.scene) & set(like.scene))
+
+        def median_error(g: pd.DataFrame, scenes=scenes) -> str:
+            ok = g[g.scene.isin(scenes) & (g.status == "ok")]
+            return fmt(float(ok.max_tracking_error_m.median()) * 1e3) if not ok.empty else "–"
+
+        rows.append([method, like.label.iloc[0], str(len(scenes)), median_error(default), median_error(like),
+                     sentence])
+    if not rows:
+        return None
+    return Table("A built-in's default row and its like-for-like row, side by side (both are in the summary and the "
+                 "per-scene tables): which comparison each answers",
+                 ["method (default row)", "like-for-like row", "scenes", "median max error, default [mm]",
+                  "median max error, like for like [mm]", "what each row answers"], rows)
+
+
 def diagnostics_table(cells: pd.DataFrame) -> Table | None:
     """What the methods reported about their own runs (``Method.diagnostics``), per method and counter over the
     ok cells: how many cells reported it, its median, smallest and largest value; None if none reported."""
@@ -332,6 +359,9 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             if departures is not None:
                 doc.add(departures)
             doc.add(summary_table(cells))
+            like = like_for_like_table(view, cells)
+            if like is not None:
+                doc.add(like)
             singles = [scene for scene in sorted(cells.scene.unique()) if family_of(scene) == scene]
             if singles:
                 doc.add(Heading("Per scene"))

@@ -208,18 +208,20 @@ class _FolderLock:
         self.file.close()
 
 
-def _summaries(matrix: Matrix) -> tuple[dict[str, str], dict[str, list[str]]]:
-    """Each method's one-line summary (what it does and, for a peer, what it cannot express), and where a
-    peer's set-up departs from its library's defaults and why (``Method.departures``)."""
+def _summaries(matrix: Matrix) -> tuple[dict[str, str], dict[str, list[str]], dict[str, list]]:
+    """Each method's one-line summary (what it does and, for a peer, what it cannot express), where a
+    peer's set-up departs from its library's defaults and why (``Method.departures``), and a method's
+    like-for-like row (``Method.like_for_like``)."""
     from redbench.method.registry import method_sources
 
     try:
         sources, _ = method_sources(matrix.plugins)
     except RedbenchError:
-        return {}, {}
+        return {}, {}, {}
     classes = {c.method: sources[c.method].cls for c in matrix.cells if c.method in sources}
     return ({m: cls.summary for m, cls in classes.items()},
-            {m: list(cls.departures) for m, cls in classes.items() if getattr(cls, "departures", ())})
+            {m: list(cls.departures) for m, cls in classes.items() if getattr(cls, "departures", ())},
+            {m: list(cls.like_for_like) for m, cls in classes.items() if getattr(cls, "like_for_like", None)})
 
 
 def _raise_terminated(signum, frame):
@@ -295,7 +297,7 @@ def _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progr
               f"average of {env['timing']['load_average_1min']}: step times may be inflated (recorded with the run)",
               file=sys.stderr)
     env["methods"] = {c.method: c.method_origin for c in matrix.cells}  # built-in, distribution or file
-    env["method_summaries"], env["method_departures"] = _summaries(matrix)
+    env["method_summaries"], env["method_departures"], env["method_like_for_like"] = _summaries(matrix)
     env["margins"] = dict(matrix.margins)  # the practical margins the reports of this run use (SI)
     if getattr(matrix, "only", None):  # a subset: reports and exports of this run say so
         env["subset"] = {"only": matrix.only, "cells": len(matrix.cells), "matrix_cells": matrix.matrix_cells}
