@@ -104,6 +104,7 @@ BETTER = {
     "total_s": "lower",
     "speed_limit_ratio": "lower", "acceleration_limit_ratio": "lower", "jerk_limit_ratio": "lower",
     "executable_as_timed": "higher", "time_optimal_duration_s": "lower", "duration_ratio": "lower",
+    "longest_stall_samples": "lower", "stalled": "lower", "on_path": "higher",
 }
 
 

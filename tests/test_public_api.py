@@ -126,7 +126,8 @@ def test_wheel_installs_one_import_root_only(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     assert {n.split("/")[0] for n in names} == {"redbench", wheel.name.split("-py")[0] + ".dist-info"}
     for data in ("redbench/robots/scenes/paper-s1.toml", "redbench/robots/urdf/planar3r.urdf",
-                 "redbench/matrices/paper.toml", "redbench/methods/stepwise.py", "redbench/running/runner.py"):
+                 "redbench/matrices/paper.toml", "redbench/methods/stepwise.py", "redbench/running/runner.py",
+                 "redbench/methods/peers/pink.py", "redbench/robots/families/planar3r-near-path.toml"):
         assert data in names
     entry_points = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith("entry_points.txt"))).decode()
     assert "redbench = redbench.cli:main" in entry_points

@@ -69,7 +69,8 @@ def test_rerun_skips_finished_cells_and_export_writes_every_column(tmp_path):
     smoothness = ["velocity_fluctuation", "rms_joint_acceleration", "max_joint_speed", "max_joint_step",
                   "velocity_variation", "joint_travel_per_m"]
     expected += smoothness + [f"{m}_prismatic" for m in smoothness]
-    expected += ["final_H", "max_H", "sum_H", "speed_limit_ratio", "acceleration_limit_ratio", "jerk_limit_ratio",
+    expected += ["longest_stall_samples", "stalled", "on_path", "final_H", "max_H", "sum_H", "speed_limit_ratio",
+                 "acceleration_limit_ratio", "jerk_limit_ratio",
                  "executable_as_timed", "time_optimal_duration_s", "duration_ratio", "timed_runs", "median_step_s",
                  "p90_step_s", "total_s"]
     expected += ["knife_edge", "knife_edge_flips", "probe_max_dq"]

@@ -67,11 +67,12 @@ def at_edge(rows: list[SweepRow], k: float | None) -> bool:
 
 def sweep(scene: str, method: str, grid=None) -> list[SweepRow]:
     """Run ``method`` on ``scene`` at every k of its grid through the harness."""
-    from redbench import load_problem, simulate
     from redbench.errors import RedbenchError
     from redbench.method.registry import get_method
+    from redbench.problem.catalog import load_problem
     from redbench.running.cell import harness_series
     from redbench.running.metrics import compute_metrics
+    from redbench.running.simulate import simulate
 
     problem, rows = load_problem(scene), []
     for k in GRIDS[method] if grid is None else grid:

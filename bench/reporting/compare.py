@@ -19,7 +19,7 @@ from redbench.running.export import cells_frame
 from redbench.running.metrics import METRIC_COLUMNS, TIMING_COLUMNS
 
 MATCH = ["scene", "method", "params", "repeat"]
-HIGHER_IS_BETTER = {"min_clearance_m", "initial_clearance_m", "min_dmin_m", "executable_as_timed"}
+HIGHER_IS_BETTER = {"min_clearance_m", "initial_clearance_m", "min_dmin_m", "executable_as_timed", "on_path"}
 NOT_COMPARED = {"steps", "timed_runs"}
 ABS_TOL = {"max_tracking_error_m": 1e-12, "rms_tracking_error_m": 1e-12, "min_clearance_m": 1e-12,
            "initial_clearance_m": 1e-12, "min_dmin_m": 1e-12, "collisions": 0.0}

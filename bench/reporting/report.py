@@ -272,6 +272,20 @@ def departures_table(view: ResultsView) -> Table | None:
                  ["method", "departure and reason"], rows)
 
 
+def flags_paragraph(cells: pd.DataFrame) -> Paragraph | None:
+    """How many finished cells are kept out of the rankings, and why (``reporting.comparable``); None if none."""
+    ok = cells[cells.status == "ok"]
+    off = int((ok["on_path"] == 0).sum()) if "on_path" in ok else 0
+    stalled = int((ok["stalled"] == 1).sum()) if "stalled" in ok else 0
+    library = sum(1 for d in ok.diagnostics if (d or {}).get("library_failures"))
+    if not (off or stalled or library):
+        return None
+    return Paragraph(f"Of {len(ok)} finished cells, {off} left the path (max tracking error above 1 cm, or a pose "
+                     f"task's orientation error above 50 mrad), {stalled} stalled (held still over 5 samples while "
+                     f"the target moved) and {library} counted their library's own failures; the first two kinds are "
+                     "shown, marked and never ranked best, the third is marked beside its row.")
+
+
 def like_for_like_table(view: ResultsView, cells: pd.DataFrame) -> Table | None:
     """Where a method has a rule the peers lack (``Method.like_for_like``) and the run has both its default and
     its like-for-like row: the two rows' labels, their median max tracking error over the scenes both ran, and
@@ -359,6 +373,9 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             if departures is not None:
                 doc.add(departures)
             doc.add(summary_table(cells))
+            flags = flags_paragraph(cells)
+            if flags is not None:
+                doc.add(flags)
             like = like_for_like_table(view, cells)
             if like is not None:
                 doc.add(like)
