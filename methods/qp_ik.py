@@ -57,6 +57,7 @@ from redbench import (
     task_difference,
     task_error,
 )
+from redbench.methods.failures import LibraryFailures
 
 INACTIVE = 1e20
 TIGHT = {"osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "raise_error": False,
@@ -177,6 +178,7 @@ class QPIK(VelocityMethod):
         self.xi, self.task_space = self.p["xi"], problem.task_space
         self.warm = np.zeros(n)
         self.fallbacks = 0  # samples the corrected rule took again with the fixed sub-steps
+        self.failures = LibraryFailures()  # the solver's "no solution" where the corrected rule went on
         self.settings = TIGHT.get(self.p["solver"], {})
         self.osqp = None
         if self.p["solver"] == "osqp":
@@ -211,7 +213,8 @@ class QPIK(VelocityMethod):
         allowed = entry - min(self.xi * dt, span) * (entry - d_safety) / span  # the sample's damper, per pair
         try:
             self.sub_step(previous, target, t, dt)
-        except MethodFailure:
+        except MethodFailure as exc:
+            self.failures.record(t, str(exc))
             return self._fixed_from(q_start, warm_start, previous, target, t, dt)
         self.previous_target = target
 
@@ -236,12 +239,18 @@ class QPIK(VelocityMethod):
             # solved for the rate Δq/dt (rad/s), the velocity step's scale: the solvers' tolerances then mean the same
             rate = self._solve(J.T @ J + self.damping, -J.T @ error / dt, G, h, lb / dt, ub / dt, np.zeros(len(q)))
             if rate is None:
+                self.failures.record(t, f"correction QP ({self.p['solver']}) found no solution at t = {t:.4g} s")
                 break  # no correction within the bounds: the configuration reached is judged as it is
             self.q = self.clip(q + rate * dt)
         d = self.evaluator.raw_distances(self.q)
         if bound_met(d, np.flatnonzero(d < d_influence)):
             return self.q.copy()
         return self._fixed_from(q_start, warm_start, previous, target, t, dt)  # the damper's bound not met
+
+    def diagnostics(self) -> dict[str, float]:
+        """``fallbacks`` (samples the corrected rule took again with the fixed sub-steps) and the solver's own
+        failures where the rule went on (``library_failures``, the time of the first)."""
+        return {"fallbacks": float(self.fallbacks), **self.failures.diagnostics()}
 
     def _fixed_from(self, q_start, warm_start, previous, target, t: float, dt: float) -> np.ndarray:
         """The sample again from its start with the fixed sub-steps (the corrected rule's fallback)."""

@@ -9,7 +9,7 @@
 
 and what they share: :mod:`.substeps` (the 10 ms sub-stepping loop and a position task's target),
 :mod:`.drake_plant` (the robot as a Drake plant, its shapes and the obstacles as Drake geometry) and
-:mod:`.failures` (counting a library's own failure signals).
+:mod:`redbench.methods.failures` (counting a library's own failure signals).
 """
 
 PEERS_HINT = "install the peers extra: pip install 'redbench[peers]'"

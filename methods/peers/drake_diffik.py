@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 
 from redbench import PERIOD_PARAM, MethodFailure, Param, Requirements
+from redbench.methods.failures import LibraryFailures
 from redbench.methods.peers import PEERS_HINT
 from redbench.methods.peers.drake_plant import drake_kinematic_plant
-from redbench.methods.peers.failures import LibraryFailures
 from redbench.methods.peers.substeps import SubSteppedPeer, task_position
 
 

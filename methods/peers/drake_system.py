@@ -28,9 +28,9 @@ import numpy as np
 import pinocchio as pin
 
 from redbench import PERIOD_PARAM, MethodFailure, Param, Requirements
+from redbench.methods.failures import DrakeLogWatch, LibraryFailures
 from redbench.methods.peers import PEERS_HINT
 from redbench.methods.peers.drake_plant import _add_kinematic_urdf, _position_index, register_scene_geometry
-from redbench.methods.peers.failures import DrakeLogWatch, LibraryFailures
 from redbench.methods.peers.substeps import SubSteppedPeer, task_position
 
 QP_FAILED = "QP failed to solve"  # the system's log line when its QP fails and it returns zero velocity

@@ -99,5 +99,5 @@ class MinkIK(SubSteppedPeer):
             velocity = self.mink.solve_ik(self.configuration, [self.task, self.posture], dt, self.p["solver"],
                                           damping=self.p["damping"], limits=self.limits)
         except self.mink.MinkError as exc:
-            raise MethodFailure(f"mink: {type(exc).__name__}: {exc}") from None
+            raise MethodFailure(f"mink: {type(exc).__name__}: {exc} at t = {t:.4g} s") from None
         self.configuration.integrate_inplace(velocity, dt)

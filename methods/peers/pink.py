@@ -105,5 +105,5 @@ class PinkIK(SubSteppedPeer):
             velocity = self.pink.solve_ik(self.configuration, [self.task, self.posture], dt, solver=self.p["solver"],
                                           damping=self.p["damping"], barriers=self.barriers)
         except self.pink.exceptions.PinkError as exc:
-            raise MethodFailure(f"pink: {type(exc).__name__}: {exc}") from None
+            raise MethodFailure(f"pink: {type(exc).__name__}: {exc} at t = {t:.4g} s") from None
         self.configuration.update(self.configuration.integrate(velocity, dt))

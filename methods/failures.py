@@ -3,8 +3,12 @@ behaviour is to go on rather than raise.
 
 Which rule applies to which peer (README, "Peers"):
 
-* pink, mink and the QP IK raise (or return no solution) when their QP is infeasible or the solver fails:
-  the cell is ``failed`` at that sample with the library's words (``MethodFailure``);
+* pink and mink raise when their QP is infeasible or the solver fails: the cell is ``failed`` at that sample
+  with the library's words (``MethodFailure``);
+* the QP IK's solver (daqp) returns no solution: at a sub-step of the fixed rule the cell is ``failed``; in the
+  corrected rule a first QP without a solution takes the sample again with the fixed sub-steps and a
+  correction QP without one ends the corrections (the rule's documented fallbacks), each counted
+  (``library_failures``);
 * Drake's ``DoDifferentialInverseKinematics`` returns a status: ``kNoSolution`` fails the cell, ``kStuck``
   integrates the velocity returned as Drake's own integrator does and is counted (``library_failures``);
 * Drake's ``DifferentialInverseKinematicsSystem`` logs "QP failed to solve, returning zero velocity" and holds
