@@ -25,8 +25,9 @@ def test_a_stalled_or_off_path_cell_is_shown_marked_and_never_best():
         {"label": "off", "velocity_variation": 0.5, "min_clearance_m": 0.08, "on_path": 0,
          "max_tracking_error_m": 0.157},
         {"label": "failed", "status": "failed"},
+        {"label": "through", "velocity_variation": 0.1, "min_clearance_m": -0.01, "collisions": 7},
     ])
-    assert list(comparable(table)) == [True, True, True, False, False, False]
+    assert list(comparable(table)) == [True, True, True, False, False, False, True]
     assert marks(table[table.label == "held"]) == ["stalled", "200 library failures"]
     t = scene_table(table, "s")
     header = t.header
@@ -34,12 +35,17 @@ def test_a_stalled_or_off_path_cell_is_shown_marked_and_never_best():
     clearance, variation = "min clearance [mm]", "velocity variation [rad/s]"
     assert rows["a"][clearance] == "**40**" and rows["b"][clearance] == "**39.5**"  # a tie within the margin
     assert rows["a"][variation] == "**2**" and rows["b"][variation] == "3"
-    assert not any("**" in v for v in rows["held"].values()) and not any("**" in v for v in rows["off"].values())
+    for label in ("held", "off", "through"):  # stalled, off the path, colliding: never bold
+        assert not any("**" in v for v in rows[label].values()), label
     assert "stalled" in rows["held"]["cells"] and "off the path" in rows["off"]["cells"]
     summary = {r[0]: r for r in summary_table(table).rows}
     # velocity variation SGM: the non-comparable cells count at 10 × the worst comparable value (4): not best
     col = summary_table(table).header.index("velocity variation (SGM ratio)")
-    assert summary["a"][col] == "1" and float(summary["held"][col]) > 1 and float(summary["off"][col]) > 1
+    # (the colliding row stays comparable there: the summary gives its collision-free share beside the ratios)
+    assert summary["through"][col] == "1" and float(summary["a"][col]) > 1
+    worst = float(summary["c"][col])
+    assert float(summary["held"][col]) > worst and float(summary["off"][col]) > worst
+    assert summary["through"][summary_table(table).header.index("collision free")] == "0%"
     assert summary["held"][summary_table(table).header.index("comparable")] == "0%"
 
 

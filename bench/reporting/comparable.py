@@ -1,7 +1,10 @@
 """Which cells are ranked: a cell is *comparable* when it finished (``ok``), stayed on the path and did not
 stall (``running.metrics``: ``on_path``, ``stalled``). The others are shown, marked, never best: a clearance
 or a smoothness figure of a cell that left the path, or that held still, is not comparable with one that
-followed it. A store written before these flags existed has none: its ok cells count as comparable.
+followed it. A store written before these flags existed has none: its ok cells count as comparable. A
+per-scene table also leaves out of its bold the rows that collide (``rankable``): a smoothness figure of a
+trajectory through an obstacle is not one a collision-free trajectory can be measured against; the summary
+keeps its collision-free share beside the ratios instead.
 
 Ties: within a column, every comparable value within the column's practical margin of the best is bold
 (``TIE_MARGINS``, SI units: 1 mm of clearance, ``PRACTICAL_MARGINS``); a column without a declared margin ties
@@ -27,6 +30,11 @@ def _flag(cells: pd.DataFrame, column: str) -> pd.Series:
 def comparable(cells: pd.DataFrame) -> pd.Series:
     """Per cell: ok, not off the path (``on_path`` ≠ 0) and not stalled (``stalled`` ≠ 1)."""
     return (cells.status == "ok") & (_flag(cells, "on_path") != 0) & (_flag(cells, "stalled") != 1)
+
+
+def rankable(cells: pd.DataFrame) -> pd.Series:
+    """Per cell: comparable and collision free (``collisions`` = 0): what a per-scene table's bold ranks."""
+    return comparable(cells) & (cells.collisions.fillna(0) == 0)
 
 
 def marks(cells: pd.DataFrame) -> list[str]:

@@ -17,7 +17,7 @@ from redbench.problem.instance_names import family_of
 from redbench.reporting import figures
 from redbench.reporting.best_gaps import best_achievable_blocks
 from redbench.reporting.claims import MISSING, evaluate_claims
-from redbench.reporting.comparable import TIE_MARGINS, comparable, marks, tied_best
+from redbench.reporting.comparable import TIE_MARGINS, comparable, marks, rankable, tied_best
 from redbench.reporting.document import Document, Figure, Heading, Link, Paragraph, Table
 from redbench.reporting.family_report import family_cells, family_section
 from redbench.reporting.machines import timing_machines
@@ -85,10 +85,11 @@ def fmt(x: float) -> str:
 
 
 def scene_table(cells: pd.DataFrame, scene: str) -> Table:
-    """Methods × metrics (median over repeats of ok cells); the best value of each column among the comparable
-    rows bold, with every value that ties it (``reporting.comparable``); a row that left the path, stalled or
-    counted its library's failures says so beside its cells. A column no cell of the scene has (prismatic
-    metrics on an all-revolute robot, the orientation error of a position task) is left out."""
+    """Methods × metrics (median over repeats of ok cells); the best value of each column among the rankable
+    rows (comparable and collision free) bold, with every value that ties it (``reporting.comparable``); a row
+    that left the path, stalled or counted its library's failures says so beside its cells. A column no cell of
+    the scene has (prismatic metrics on an all-revolute robot, the orientation error of a position task) is left
+    out."""
     group = cells[cells.scene == scene]
     columns = [c for c in SCENE_COLUMNS if c[0] in group and group[c[0]].notna().any()]
     rows, values, ranked = [], [], []
@@ -102,7 +103,7 @@ def scene_table(cells: pd.DataFrame, scene: str) -> Table:
             continue
         med = [float(ok[col].median()) * scale for col, _, scale, _ in columns]
         values.append(med)
-        ranked.append(bool(comparable(ok).all()))
+        ranked.append(bool(rankable(ok).all()))
         rows.append([label, "; ".join([status, *marks(g)])] + [fmt(v) for v in med])
     for j, (col, _, scale, lower) in enumerate(columns):
         margin = TIE_MARGINS.get(col)
@@ -110,9 +111,10 @@ def scene_table(cells: pd.DataFrame, scene: str) -> Table:
         for i in tied_best(column, lower, None if margin is None else margin * scale, fmt):
             rows[i][2 + j] = f"**{rows[i][2 + j]}**"
     return Table(f"Scene {scene}: median over repeats; in bold the best of each column among the rows that finished, "
-                 "stayed on the path and did not stall, with every value within its practical margin of it (1 mm of "
-                 "clearance; elsewhere the same printed value; none where all tie); rows off the path, stalled or "
-                 "with library failures are marked beside their cells and never bold; * per-sample metric (depends "
+                 "stayed on the path, did not stall and did not collide, with every value within its practical margin "
+                 "of it (1 mm of clearance; elsewhere the same printed value; none where all tie); rows off the path, "
+                 "stalled or with library failures are marked beside their cells and never bold; * per-sample metric "
+                 "(depends "
                  "on the sampling, compare within this scene only)",
                  ["method", "cells"] + [h for _, h, _, _ in columns], rows)
 

@@ -7,11 +7,12 @@ family to the tolerance derived there from the measured spread.
     .venv/bin/python tests/reference/make_trajectories.py
 """
 
-from pathlib import Path
+import redbench  # isort: skip  (first: the suite's BLAS kernel family is fixed before numpy loads)
+
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-import redbench  # first: the suite's BLAS kernel family is fixed before numpy loads (redbench.arithmetic)
 from redbench.method.registry import discover_methods, make_method  # noqa: E402
 from redbench.problem.scene import scene_names  # noqa: E402
 
