@@ -35,17 +35,17 @@ def make_series(q: np.ndarray, h: np.ndarray | None = None, error: float = 0.0, 
 
 def write_store(directory, cells: list[tuple[str, str, dict, Series | None, str]], *, keep_series: bool = True,
                 diagnostics: dict | None = None, resolved: dict | None = None, timed_on: dict | None = None,
-                origin: str = "") -> Path:
+                origin: str = "", environment: dict | None = None) -> Path:
     """cells: (scene, method, params, series or None, status). ``keep_series`` False stores the metrics
     only (as a matrix's ``series = N`` does past N); ``diagnostics``, ``resolved`` and ``timed_on`` map
     (scene, method) to the method's own counters, every parameter value used and where it was timed;
-    ``origin`` is every method's origin."""
+    ``origin`` is every method's origin; ``environment`` adds to the run's environment."""
     store = Store(directory)
     diagnostics, resolved, timed_on = diagnostics or {}, resolved or {}, timed_on or {}
     built = [Cell(scene, scene, method, params, 0, 0, cell_key(scene.encode(), method, params, 0, "test"),
                   resolved_params=resolved.get((scene, method), {}), keep_series=keep_series, method_origin=origin)
              for scene, method, params, _, _ in cells]
-    run_id = store.start_run(FakeMatrix(), ENV, tuple(built))
+    run_id = store.start_run(FakeMatrix(), {**ENV, **(environment or {})}, tuple(built))
     for cell, (scene, method, _, series, status) in zip(built, cells):
         metrics = compute_metrics(series) if series is not None else None
         store.write(run_id, cell, CellResult(cell.key, status, "" if status == "ok" else "synthetic failure",
@@ -84,16 +84,19 @@ def claims_of(directory) -> dict:
 
 
 def write_perf(directory, cpu_us: dict[str, tuple[float, float]], *, code_version: str = "test",
-               scene: str = "paper-timing", samples: int = 201, rounds: int = 3) -> None:
+               scene: str = "paper-timing", samples: int = 201, rounds: int = 3,
+               per_round: dict[str, list[float]] | None = None) -> None:
     """A ``perf.json`` beside a store, as ``redbench perf --json`` writes it: per method ``(method µs, floor µs)``
-    thread-CPU medians (wall the same), the ratios computed here by hand."""
+    thread-CPU medians (wall the same), each round's median the same unless ``per_round`` gives a method's, the
+    ratios computed here by hand."""
     import json
     from pathlib import Path
 
-    def timed(us: float) -> dict:
-        return {"median_us": us, "p90_us": us, "steps": (samples - 1) * rounds, "cpu_median_us": us}
+    def timed(us: float, rounds_us: list[float] | None = None) -> dict:
+        return {"median_us": us, "p90_us": us, "steps": (samples - 1) * rounds, "cpu_median_us": us,
+                "round_cpu_medians_us": rounds_us or [us] * rounds}
 
-    methods = {m: timed(a) for m, (a, _) in cpu_us.items()}
+    methods = {m: timed(a, (per_round or {}).get(m)) for m, (a, _) in cpu_us.items()}
     floors = {m: timed(b) for m, (_, b) in cpu_us.items()}
     ratios = {}
     for m, (a, b) in cpu_us.items():

@@ -1,7 +1,7 @@
 """The families view's paired tests in a real headless Chromium, against a hand computation: a synthetic family
-of 12 instances where one method fails on two, so the failed runs' handling shows (not clear; ranked below every
-clearance), McNemar's exact p and the sign test's p from binomial sums written out, Holm over the store's two
-tests by hand, and the median difference sorted by hand."""
+of 12 instances where one method fails on two, so the failed runs' handling shows (counted once: not completed
+and collision free in the primary outcome, left out of the clearance comparison), McNemar's exact p and the sign
+test's p from binomial sums written out, Holm over the store's two tests by hand, and the effect (W − L)/n."""
 
 from math import comb
 
@@ -70,6 +70,12 @@ def test_collision_free_counts_a_failed_run_as_not_clear_and_tests_it_by_mcnemar
     assert row["pair"][0] == "stepwise vs gpm" and row["instances"][0] == "12"
     shown = (row["both"][0], row["only stepwise"][0], row["only the other"][0], row["neither"][0])
     assert shown == ("4", "6", "1", "1")
+    failed_mine = 0
+    collided_mine = sum(a <= 0 for a, _ in CLEARANCE)
+    failed_other = sum(b is None for _, b in CLEARANCE)
+    collided_other = sum(b is not None and b <= 0 for _, b in CLEARANCE)
+    assert row["stepwise failed / collided"][0] == f"{failed_mine} / {collided_mine}"
+    assert row["other failed / collided"][0] == f"{failed_other} / {collided_other}"
     p = _two_sided_binomial(only_mine, only_mine + only_other)  # 2 (C(7,0) + C(7,1)) / 2^7 = 0.125
     assert p == 0.125
     assert float(row["McNemar p"][1]) == pytest.approx(p, rel=1e-12)
@@ -78,26 +84,29 @@ def test_collision_free_counts_a_failed_run_as_not_clear_and_tests_it_by_mcnemar
     assert messages.errors() == []
 
 
-def test_clearance_ranks_a_failed_run_below_every_clearance_with_ties_under_the_margin(page):
+def test_clearance_is_compared_where_both_finished_with_ties_under_the_margin(page):
+    """The two instances where gpm failed are left out (counted once, in the primary outcome): on the 10 where
+    both finished, 7 wins, 2 ties and 1 loss at 1 mm; the sign test's 2·(1 + 8)/2⁸ = 0.070 and McNemar's 0.125
+    Holm-adjust to 0.14 each: no difference shown. Counted as wins, as before, the two failures made it 9 to 1
+    and p = 0.021, a verdict they decided."""
     opened, messages = page
     row = _row(opened, "paired-clearance")
     margin = PRACTICAL_MARGINS["min_clearance_m"]
-    differences = [a - (b if b is not None else -np.inf) for a, b in CLEARANCE]
+    differences = [a - b for a, b in CLEARANCE if b is not None]
     wins = sum(d >= margin for d in differences)
     losses = sum(d <= -margin for d in differences)
     ties = len(differences) - wins - losses
-    assert row["with a failed run"][0] == "2"
+    assert (wins, ties, losses) == (7, 2, 1)
+    assert row["both finished"][0] == "10" and row["left out (a failed run)"][0] == "2"
     assert row["wins / ties / losses"][0] == f"{wins} / {ties} / {losses}"
     p_sign = _two_sided_binomial(wins, wins + losses)
+    assert p_sign == 2 * (1 + 8) / 2**8
     assert float(row["sign test p"][1]) == pytest.approx(p_sign, rel=1e-12)
-    ordered = sorted(differences)  # 12 values: the median is the mean of the 6th and 7th
-    assert float(row["median difference [mm]"][1]) == pytest.approx((ordered[5] + ordered[6]) / 2, rel=1e-12)
+    assert float(row["(wins − losses) / n [pp]"][1]) == pytest.approx((wins - losses) / 10, rel=1e-12)
     # Holm over the store's two tests: the smaller p times 2, the larger times 1, kept monotone (capped at 1)
     p_mcnemar = 0.125
     low, high = sorted([p_mcnemar, p_sign])
     holm = {low: min(1.0, 2 * low), high: min(1.0, max(2 * low, high))}
     assert float(row["Holm p"][1]) == pytest.approx(holm[p_sign], rel=1e-12)
-    assert holm[p_sign] < 0.05 and wins > losses and row["verdict"][0] == "stepwise keeps more clearance"
-    binary = _row(opened, "paired-collision-free")
-    assert float(binary["Holm p"][1]) == pytest.approx(holm[p_mcnemar], rel=1e-12)
+    assert holm[p_sign] >= 0.05 and row["verdict"][0] == "no difference shown"
     assert messages.errors() == []

@@ -179,6 +179,26 @@ def test_a_matrix_expands_a_family_and_keeps_series_for_the_first_instances(tmp_
     assert [c.key for c in cells] == [c.key for c in again]
 
 
+def test_a_matrix_takes_a_range_of_fresh_instances_for_a_confirmatory_run(tmp_path):
+    """``FAMILY:START-END``: instances START … END (inclusive), the same draws as those indices anywhere else,
+    disjoint from ``FAMILY:N``'s 0 … N−1; ``confirms`` names the exploratory matrix; a reversed range is one line
+    naming the key."""
+    from redbench.errors import MatrixFileError
+
+    path = tmp_path / "m.toml"
+    path.write_text('confirms = "families"\n[[groups]]\nscenes = ["planar3r-near-path:40-44"]\nmethods = ["gpm"]\n')
+    matrix = load_matrix(path)
+    assert matrix.confirms == "families"
+    assert [c.scene for c in matrix.cells] == [f"planar3r-near-path#{i}" for i in range(40, 45)]
+    early = tmp_path / "e.toml"
+    early.write_text('[[groups]]\nscenes = ["planar3r-near-path:45"]\nmethods = ["gpm"]\n')
+    same = {c.scene: c.key for c in load_matrix(early).cells}
+    assert all(same[c.scene] == c.key for c in matrix.cells)  # the same instance, the same cell
+    path.write_text('[[groups]]\nscenes = ["planar3r-near-path:44-40"]\nmethods = ["gpm"]\n')
+    with pytest.raises(MatrixFileError, match="scenes.*START ≤ END"):
+        load_matrix(path)
+
+
 def test_wilson_interval_against_the_formula_and_known_values():
     """8/10 at 95 %: (0.4902, 0.9433) (Wilson 1927; Newcombe 1998 table I); the formula by hand for others."""
     rate = wilson(8, 10)

@@ -1,10 +1,11 @@
 """The family statistics against hand computations, another library and brute force: McNemar's exact test,
-Newcombe's paired interval (statsmodels where it coincides, exact coverage by enumeration), the exact power
+the exact conditional interval (statsmodels' Clopper–Pearson; its agreement with the test, brute force), the power
 (enumeration with scipy's binomial test, Connor's normal approximation), Holm, margins, order-statistic
 intervals, per-instance outcomes with repeats and failures, strata and claim rates."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -15,13 +16,13 @@ from scipy import stats
 from redbench.reporting.family_stats import (
     EXACT_TRACKING_M,
     claim_rates,
+    conditional_difference,
     detectable_difference,
     holm,
     instance_outcomes,
     mcnemar_exact,
     mcnemar_power,
     median_interval,
-    newcombe_paired_interval,
     paired_binary,
     paired_metric,
     sign_test,
@@ -39,33 +40,22 @@ def test_mcnemar_exact_by_hand_and_against_statsmodels():
         assert mcnemar_exact(b, c) == pytest.approx(mcnemar([[10, b], [c, 30]], exact=True).pvalue)
 
 
-def test_newcombe_interval_equals_square_and_add_where_phi_is_zero():
-    """With 0 ≤ ad − bc ≤ n/2 Newcombe's correction φ is 0 and method 10 is the square-and-add of the two Wilson
-    intervals, which statsmodels computes for two proportions over the same n."""
-    from statsmodels.stats.proportion import confint_proportions_2indep
-    both, a_only, b_only, neither = 5, 15, 7, 23  # ad − bc = 115 − 105 = 10 ≤ 25
-    n = both + a_only + b_only + neither
-    expected = confint_proportions_2indep(both + a_only, n, both + b_only, n, method="newcomb", compare="diff")
-    assert newcombe_paired_interval(both, a_only, b_only, neither) == pytest.approx(tuple(expected), abs=1e-12)
-
-
-def test_newcombe_interval_covers_by_exact_enumeration():
-    """Brute force: over every 2×2 table of n = 25 pairs, weighted by its multinomial probability, the interval
-    covers the true difference at least 92 % of the time (Newcombe reports ~95 % mean coverage for method 10),
-    and always holds the observed difference."""
-    n = 25
-    for probs in ((0.5, 0.2, 0.1, 0.2), (0.7, 0.05, 0.15, 0.1), (0.3, 0.3, 0.3, 0.1)):
-        true = probs[1] - probs[2]
-        covered = 0.0
-        for a in range(n + 1):
-            for b in range(n + 1 - a):
-                for c in range(n + 1 - a - b):
-                    d = n - a - b - c
-                    low, high = newcombe_paired_interval(a, b, c, d)
-                    assert low - 1e-12 <= (b - c) / n <= high + 1e-12
-                    if low <= true <= high:
-                        covered += stats.multinomial.pmf([a, b, c, d], n, probs)
-        assert covered >= 0.92, (probs, covered)
+def test_the_conditional_interval_is_clopper_pearson_by_statsmodels_and_agrees_with_mcnemar():
+    """(b − c)/n with ψ̂(2θ − 1) over statsmodels' Clopper–Pearson ("beta") interval of θ = b/(b + c); and by brute
+    force over every (b, c) with b + c ≤ 40 at n = 60: the interval excludes 0 exactly when McNemar's exact p is
+    below 0.05 (the issue's "[−3.6, −0.0] with p 0.065" cannot happen)."""
+    from statsmodels.stats.proportion import proportion_confint
+    b, c, n = 14, 5, 80
+    low_theta, high_theta = proportion_confint(b, b + c, alpha=0.05, method="beta")
+    share = (b + c) / n
+    assert conditional_difference(b, c, n) == pytest.approx(((b - c) / n, share * (2 * low_theta - 1),
+                                                             share * (2 * high_theta - 1)), abs=1e-12)
+    assert conditional_difference(0, 0, 10) == (0.0, 0.0, 0.0)
+    for discordant in range(1, 41):
+        for first in range(discordant + 1):
+            difference, low, high = conditional_difference(first, discordant - first, 60)
+            assert low <= difference <= high
+            assert (low > 0 or high < 0) == (mcnemar_exact(first, discordant - first) < 0.05), (first, discordant)
 
 
 def test_power_equals_enumeration_with_scipys_binomial_test():
@@ -179,19 +169,81 @@ def test_paired_comparisons_on_a_known_table():
                      "min_clearance_m": 0.012})
     out = instance_outcomes(_cells(rows))
     clearance = paired_metric(out, "stepwise", "gpm", "clearance", margin=1e-3, sensitivity=(0.0, 1e-3))
-    # differences (mm): −2, −1, 0, 1, 2, 3, 4, 5, 6, and +∞ against the failed gpm run
-    assert clearance.pairs == 10 and clearance.with_failure == 1
-    assert str(clearance.counts) == "7 / 1 / 2" and str(clearance.sensitivity[0.0]) == "7 / 1 / 2"
-    assert clearance.p == pytest.approx(sign_test(7, 2))
-    assert clearance.median == pytest.approx(0.0025)
+    # where both finished (f#9 left out: gpm failed, counted once in the primary): differences (mm)
+    # −2, −1, 0, 1, 2, 3, 4, 5, 6 -> 6 wins, 1 tie, 2 losses at 1 mm
+    assert clearance.pairs == 9 and clearance.left_out == 1
+    assert str(clearance.counts) == "6 / 1 / 2" and str(clearance.sensitivity[0.0]) == "6 / 1 / 2"
+    assert clearance.p == pytest.approx(sign_test(6, 2))
+    assert clearance.effect == pytest.approx(4 / 9)
     binary = paired_binary(out, "stepwise", "gpm")
     # stepwise clear on 1..9 (i = 0 has contacts); gpm clear on 0..8 (9 failed)
     assert (binary.both, binary.a_only, binary.b_only, binary.neither) == (8, 1, 1, 0)
+    assert (binary.a_failed, binary.a_collided, binary.b_failed, binary.b_collided) == (0, 1, 1, 0)
     assert binary.difference == 0.0 and binary.p == 1.0
     claims = claim_rates(_cells(rows))
     assert EXACT_TRACKING_M == 1e-9
     assert (claims[0].rate.k, claims[0].rate.n) == (9, 10)  # 1e-6 m on f#9 is tracking, not exact
     assert (claims[1].rate.k, claims[1].rate.n) == (9, 10)  # f#0 in contact
+
+
+def test_a_failure_is_counted_once_on_a_synthetic_family_with_failures():
+    """30 instances; b fails on 10 of them (where a keeps 5 mm) and elsewhere both keep the same clearance. The
+    primary outcome counts the 10 failures (a_only = 10, b's parts 10 failed / 0 collided); the clearance
+    comparison leaves those 10 out, so it is a tie on every one of the 20 where both finished: no second count
+    of the same failures as clearance losses."""
+    rows = []
+    for i in range(30):
+        rows.append({"scene": f"f#{i}", "label": "a", "min_clearance_m": 0.005})
+        rows.append({"scene": f"f#{i}", "label": "b", "min_clearance_m": 0.005 if i >= 10 else None,
+                     "status": "ok" if i >= 10 else "failed"})
+    out = instance_outcomes(_cells(rows))
+    binary = paired_binary(out, "a", "b")
+    assert (binary.a_only, binary.b_only, binary.b_failed, binary.b_collided) == (10, 0, 10, 0)
+    clearance = paired_metric(out, "a", "b", "clearance", margin=1e-3)
+    assert (clearance.pairs, clearance.left_out, str(clearance.counts)) == (20, 10, "0 / 20 / 0")
+    assert clearance.p == 1.0 and (clearance.effect, clearance.low, clearance.high) == (0.0, 0.0, 0.0)
+
+
+def test_an_effect_under_the_margin_has_an_interval_holding_zero():
+    """Every difference inside the 1 mm margin (±0.9 mm, 400 instances, a systematic 0.4 mm in a's favour): the
+    sign test sees no win or loss and the effect's interval is [0, 0], however many instances; the raw median
+    would have excluded 0."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for i in range(400):
+        shift = float(rng.uniform(-0.0005, 0.0009))
+        rows.append({"scene": f"f#{i}", "label": "a", "min_clearance_m": 0.01 + shift})
+        rows.append({"scene": f"f#{i}", "label": "b", "min_clearance_m": 0.01})
+    clearance = paired_metric(instance_outcomes(_cells(rows)), "a", "b", "clearance", margin=1e-3)
+    assert str(clearance.counts) == "0 / 400 / 0" and clearance.p == 1.0
+    assert clearance.low <= 0.0 <= clearance.high
+    assert median_interval(clearance.differences)[1] > 0  # what the raw median's interval said
+
+
+def test_power_is_stated_at_holms_first_step_level_with_each_pairs_own_n():
+    """Two families, 2 binary and 2 clearance tests: m = 4, so each detectable difference is at α/4, computed
+    with the pair's own n (40 and 25 instances): larger than at α = 0.05, or none where α = 0.05 had one."""
+    from redbench.reporting.family_report import compared_families
+    rows = []
+    for family, n in (("planar3r-near-path", 40), ("window-opening", 25)):
+        for i in range(n):
+            rows.append({"scene": f"{family}#{i}", "label": "stepwise", "min_clearance_m": 0.01})
+            rows.append({"scene": f"{family}#{i}", "label": "gpm", "min_clearance_m": 0.01 if i % 3 else -0.01,
+                         "collisions": 0 if i % 3 else 2})
+    cells = _cells(rows)
+    cells["method"], cells["params"] = cells.label, "{}"
+    comparisons, adjusted, _ = compared_families(cells)
+    assert len(adjusted) == 4
+    for fc, n in zip(comparisons, (40, 25)):
+        (b,) = fc.collision_free
+        share = (b.a_only + b.b_only) / b.n
+        assert b.n == n and b.alpha == pytest.approx(0.05 / 4)
+        at_holm, at_alpha = detectable_difference(n, share, 0.05 / 4), detectable_difference(n, share, 0.05)
+        assert math.isnan(b.detectable) == math.isnan(at_holm)
+        if n == 40:
+            assert b.detectable == pytest.approx(at_holm) and at_holm > at_alpha
+        else:  # 9 of 25 discordant: a difference detectable at α = 0.05 has none at Holm's level
+            assert math.isnan(at_holm) and not math.isnan(at_alpha)
 
 
 def test_every_statistic_is_deterministic():
@@ -200,7 +252,7 @@ def test_every_statistic_is_deterministic():
             for i in range(200) for label in ("a", "b")]
     out = instance_outcomes(_cells(rows))
     first, second = paired_metric(out, "a", "b", "clearance", 1e-3), paired_metric(out, "a", "b", "clearance", 1e-3)
-    assert (first.median, first.low, first.high, first.p) == (second.median, second.low, second.high, second.p)
+    assert (first.effect, first.low, first.high, first.p) == (second.effect, second.low, second.high, second.p)
 
 
 def test_a_family_matrix_with_repeats_is_reported(tmp_path):
@@ -296,3 +348,40 @@ def test_a_verdict_resting_on_knife_edge_instances_does_not_survive_dropping_the
     assert by_name["stepwise"][1].startswith("0 knife-edge, 0 diverged of 40")
     pair = by_name["stepwise vs gpm"]
     assert pair[1] == "10 of 40 dropped" and pair[3] == "0.5" and pair[5] == "does NOT survive"
+
+
+def test_a_confirmatory_run_prints_its_verdicts_beside_the_exploratory_runs(tmp_path):
+    """Two synthetic stores side by side: the exploratory `families` (instances 0–19: gpm collides on 12, stepwise
+    never) and the confirmatory one (instances 5000–5019: gpm collides on 2). McNemar by hand: 12 against 0 gives
+    2 · 2⁻¹² = 4.9e-4 (with 2 tests, Holm 9.8e-4: stepwise clear more often); 2 against 0 gives 0.5, and beside
+    the clearance test's 0.5 Holm makes it 1 (no difference shown). The confirmatory report names its design and
+    prints both verdicts, and that they differ."""
+    from redbench.reporting.document import Document
+    from redbench.reporting.family_report import family_section
+    from redbench.reporting.results_view import ResultsView
+    from tests.synthetic import make_series, write_store
+
+    def cells(start: int, colliding: int):
+        out = []
+        for i in range(start, start + 20):
+            scene = f"planar3r-near-path#{i}"
+            out.append((scene, "stepwise", {}, make_series(np.zeros((5, 3))), "ok"))
+            series = make_series(np.zeros((5, 3)))
+            if i - start < colliding:
+                series = dataclasses.replace(series, clearance=np.full(5, -0.002), contacts=np.ones(5))
+            out.append((scene, "gpm", {}, series, "ok"))
+        return out
+
+    write_store(tmp_path / "families", cells(0, 12))
+    write_store(tmp_path / "confirmatory", cells(5000, 2), environment={"confirms": "families"})
+    view = ResultsView(tmp_path / "confirmatory")
+    try:
+        blocks = family_section(view.cells, tmp_path, None, None, view)
+    finally:
+        view.close()
+    text = Document("x", blocks).markdown(tmp_path)
+    assert "This run is confirmatory" in text and "planar3r-near-path 20 instances (#5000–#5019)" in text
+    row = next(line for line in text.splitlines() if line.startswith("| planar3r-near-path | completed"))
+    assert "stepwise completes clear more often (n = 20, Holm p 0.00098)" in row
+    assert "no difference shown (n = 20, Holm p 1)" in row and row.rstrip().endswith("| no |")
+    assert mcnemar_exact(12, 0) == pytest.approx(2 * 0.5**12)

@@ -87,7 +87,8 @@ def test_claim_6_reads_the_improved_gpms_own_corrections(tmp_path):
     assert "the improved GPM made no correction" in claim.measured and "7 corrections" not in claim.measured
     own = {("paper-timing", "stepwise"): {"corrections": 0}, ("paper-timing", "gpm-improved"): {"corrections": 12}}
     folder = write_store(tmp_path / "b", TIMING, diagnostics=own, resolved=RESOLVED)
-    write_perf(folder, {"stepwise": (20.0, 18.0), "gpm-adaptive": (30.0, 27.0), "gpm-improved": (50.0, 45.0)})
+    write_perf(folder, {"stepwise": (20.0, 18.0), "gpm-adaptive": (30.0, 27.0), "gpm-improved": (50.0, 45.0)},
+               rounds=10)
     claim = claims_of(folder)["6"]
     assert claim.verdict != MISSING and "12 corrections in 10 samples" in claim.measured
 
@@ -246,12 +247,28 @@ CORRECTED = {("paper-timing", "gpm-improved"): {"corrections": 10}}
 ])
 def test_claim_6_is_judged_on_interleaved_medians_of_methods_near_their_floors(tmp_path, cpu, verdict, says):
     """Claim 6 reads redbench perf's CPU-time medians; a method far above its lean floor leaves it unjudged; a
-    ratio within the tie margin does not make stepwise faster. Figures computed by hand in the comments."""
+    ratio within the tie margin does not make stepwise faster. Figures computed by hand in the comments; with
+    3 rounds no 95 % interval exists and the claim is not judged."""
     folder = write_store(tmp_path / "s", TIMING, diagnostics=CORRECTED, resolved=RESOLVED)
-    write_perf(folder, cpu)
+    write_perf(folder, cpu, rounds=10)  # every round the same: the interval is the point
     claim = claims_of(folder)["6"]
     assert claim.verdict == verdict and says in claim.measured, claim.measured
     assert "the floors' own ratios" in claim.measured
+    write_perf(folder, cpu, rounds=3)
+    claim = claims_of(folder)["6"]
+    assert verdict == "not measured" or "too few interleaved rounds" in claim.measured
+
+
+def test_claim_6_is_undecided_when_the_round_ratios_reach_the_tie_band(tmp_path):
+    """Ten interleaved rounds of stepwise against GPM at 30 µs: stepwise 24 µs in six rounds and 29.4 µs in four
+    (ratios 0.80 and 0.98). The median ratio is 0.80, but the 95 % order-statistic interval over 10 rounds runs
+    from the 2nd to the 9th smallest, up to 0.98, inside the 5 % tie band: undecided, not "holds"."""
+    folder = write_store(tmp_path / "s", TIMING, diagnostics=CORRECTED, resolved=RESOLVED)
+    cpu = {"stepwise": (24.0, 22.0), "gpm-adaptive": (30.0, 27.0), "gpm-improved": (50.0, 45.0)}
+    write_perf(folder, cpu, rounds=10, per_round={"stepwise": [24.0] * 6 + [29.4] * 4})
+    claim = claims_of(folder)["6"]
+    assert claim.verdict == "undecided", claim.measured
+    assert "stepwise/gpm-adaptive 0.80 [0.80, 0.98]" in claim.measured, claim.measured
 
 
 def test_claim_6_refuses_perf_figures_of_other_code_or_none(tmp_path):

@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import tempfile
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +58,7 @@ class Timed:
     p90_us: float
     steps: int
     cpu_median_us: float = float("nan")
+    round_cpu_medians_us: list[float] = field(default_factory=list)  # per interleaved round: its steps' CPU median
 
 
 @dataclass
@@ -167,15 +168,17 @@ def measure_scene(scene: str, methods: tuple[str, ...] = BUILT_IN, rounds: int =
             contestants.append((label, lambda setup=setup: _step_times(problem, make_method(
                 "pink", problem, solver=qp.p["solver"], d_min=qp.p["d_safety"], **setup), samples)))
     times: dict[str, tuple[list[int], list[int]]] = {label: ([], []) for label, _ in contestants}
+    per_round: dict[str, list[float]] = {label: [] for label, _ in contestants}
     for round_ in range(rounds + 1):
         for label, run in contestants:
             wall, cpu = run()
             if round_:  # the first pass is the warm-up
                 times[label][0].extend(wall)
                 times[label][1].extend(cpu)
+                per_round[label].append(float(np.median(np.array(cpu) * 1e-3)))
     for label, (wall, cpu) in times.items():
         target = figures.floors if label.endswith(" floor") else figures.methods
-        target[label.removesuffix(" floor")] = _summary(wall, cpu)
+        target[label.removesuffix(" floor")] = replace(_summary(wall, cpu), round_cpu_medians_us=per_round[label])
     for name, timed in figures.methods.items():
         if name in figures.floors:
             floor = figures.floors[name]

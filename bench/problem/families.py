@@ -483,11 +483,11 @@ class FamilySummary:
         return self.rejected / (self.rejected + self.instances)
 
 
-def summarise(path: Path, count: int) -> FamilySummary:
-    """Draw instances 0 … count − 1 and count the rejections; a family rejecting more than its
+def summarise(path: Path, count: int, start: int = 0) -> FamilySummary:
+    """Draw instances start … start + count − 1 and count the rejections; a family rejecting more than its
     ``max_rejected_share`` of draws raises :class:`FamilyFileError`."""
     family = load_family(path)
-    drawn = [instance(path, i) for i in range(count)]
+    drawn = [instance(path, i) for i in range(start, start + count)]
     reasons: dict[str, int] = {}
     for d in drawn:
         for r in d.reasons:

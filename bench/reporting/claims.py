@@ -2,7 +2,8 @@
 
 Each claim reads named cells of the paper matrix from a :class:`ResultsView` and returns the
 paper's statement and figure, the figure measured here, and a verdict: ``holds``,
-``does not hold`` or ``not measured`` (a cell it needs is missing or not ok).
+``does not hold``, ``undecided`` (measured, but its interval straddles the threshold) or ``not measured``
+(a cell it needs is missing or not ok).
 """
 
 from __future__ import annotations
@@ -12,11 +13,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from redbench.reporting.family_stats import EXACT_TRACKING_M
+from redbench.reporting.family_stats import EXACT_TRACKING_M, median_interval
 from redbench.reporting.results_view import ResultsView
 from redbench.running.metrics import FLOOR_MARGIN, RUNTIME_TIE, joint_velocities
 
 HOLDS, FAILS, MISSING = "holds", "does not hold", "not measured"
+UNDECIDED = "undecided"  # measured, but the interval straddles the claim's threshold
+# claim 7b: a change of GPM's max tracking error smaller than this is a tie (0.1 mm: the paper's own end-point
+# tolerance for the improved GPM, §5)
+TRACKING_MARGIN_M = 1e-4
 STEPWISE_SCENES = ("paper-s1", "paper-s2", "paper-s2-lambda40", "window")
 
 
@@ -169,8 +174,28 @@ def _interleaved_runtime(view: ResultsView) -> tuple[str, str]:
     if slow:
         return (text + f"; not judged: {', '.join(slow)} above {FLOOR_MARGIN}× its floor, so the ratio would "
                        "measure code, not algorithms"), MISSING
-    faster = r_gpm <= 1 - RUNTIME_TIE and r_imp <= 1 - RUNTIME_TIE
-    return text + f" (a ratio within {RUNTIME_TIE:.0%} of 1 is a tie)", _verdict(faster)
+    intervals = {other: _round_ratio_interval(methods, other) for other in ("gpm-adaptive", "gpm-improved")}
+    if any(i is None for i in intervals.values()):
+        return text + f"; not judged: {PERF_FILE} has no per-round medians (rerun redbench perf)", MISSING
+    if any(np.isnan(i[1]) or np.isnan(i[2]) for i in intervals.values()):
+        return text + "; not judged: too few interleaved rounds for a 95 % interval (6 at least)", MISSING
+    text += "; over the interleaved rounds, the median per-round ratio with its 95 % order-statistic interval: " + \
+        ", ".join(f"stepwise/{o} {m:.2f} [{lo:.2f}, {hi:.2f}]" for o, (m, lo, hi) in intervals.items())
+    text += f" (a ratio within {RUNTIME_TIE:.0%} of 1 is a tie)"
+    if all(hi < 1 - RUNTIME_TIE for _, _, hi in intervals.values()):
+        return text, HOLDS
+    if any(lo >= 1 - RUNTIME_TIE for _, lo, _ in intervals.values()):
+        return text, FAILS
+    return text + ": an interval reaches into the tie band", UNDECIDED
+
+
+def _round_ratio_interval(methods: dict, other: str) -> tuple[float, float, float] | None:
+    """Per interleaved round, the ratio of stepwise's CPU median to ``other``'s in the same round; their median and
+    its order-statistic 95 % interval (``family_stats.median_interval``); None without per-round figures."""
+    mine, theirs = methods["stepwise"].get("round_cpu_medians_us"), methods[other].get("round_cpu_medians_us")
+    if not mine or not theirs or len(mine) != len(theirs):
+        return None
+    return median_interval(np.asarray(mine) / np.asarray(theirs))
 
 
 def claim_runtime(view: ResultsView) -> ClaimResult:
@@ -237,12 +262,16 @@ def claim_scale_factor_tracking(view: ResultsView) -> ClaimResult:
         return ClaimResult("7b", statement, paper, "stepwise or GPM k sweeps missing", MISSING)
     worst = max(c.max_tracking_error_m for c in stepwise)
     changes = {scene: (a.max_tracking_error_m, b.max_tracking_error_m) for scene, (a, b) in gpm.items()}
-    moved = any(abs(b - a) > 1e-3 * max(abs(a), 1e-12) for a, b in changes.values())
-    gpm_text = "; ".join(f"{scene}: {a * 1e3:.3g} → {b * 1e3:.3g} mm" for scene, (a, b) in changes.items())
+    moved = [scene for scene, (a, b) in changes.items() if abs(b - a) >= TRACKING_MARGIN_M]
+    gpm_text = "; ".join(f"{scene}: {a * 1e3:.3g} → {b * 1e3:.3g} mm"
+                         + ("" if scene in moved else f" (a tie: under the {TRACKING_MARGIN_M * 1e3:g} mm margin)")
+                         for scene, (a, b) in changes.items())
     return ClaimResult("7b", statement, paper,
                        f"stepwise max end-point error over k = 0.001, 0.006 on S1 and S2: {worst * 1e3:.3g} mm; "
-                       f"GPM max end-point error for k = −1e-4 → −1e-3: {gpm_text}",
-                       _verdict(worst <= EXACT_TRACKING_M and moved))
+                       f"GPM max end-point error for k = −1e-4 → −1e-3: {gpm_text}; judged on the tracking clause "
+                       "only: easier tuning itself (say, the range of gains that keep a method clear and on the path) "
+                       "is not measured",
+                       _verdict(worst <= EXACT_TRACKING_M and bool(moved)))
 
 
 CLAIMS = (claim_exact_tracking, claim_clearance, claim_h_declines, claim_lambda, claim_gpm_period, claim_runtime,

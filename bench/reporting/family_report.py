@@ -1,12 +1,16 @@
 """The report's section on scene families (``family_stats`` has the estimands and formulas).
 
-Per family: the rates over its instances (success, collision free) with Wilson intervals and medians; the
+Per family: the rates over its instances (success, collision free, failed, collided) with Wilson intervals and
+medians; the
 strata (instances where every closest approach is at q0, where no method is clear) and the collision-free
-rates within them; the primary paired outcome, collision free, by McNemar's exact test with the paired
-difference of rates, its Newcombe interval and the difference the family's n detects at 80 % power; the
-secondary, clearance, as wins / ties / losses at the declared practical margin with the sign test and the
-median paired difference with its order-statistic interval, and the counts at a few margins beside it.
-Every p-value of the section is shown raw and Holm-adjusted over all of them. The claims over a family are
+rates within them; the primary paired outcome, completed and collision free, with its two parts (failed,
+collided) per method, by McNemar's exact test with the paired difference of rates and the exact conditional
+interval that test inverts, and the difference each pair's n detects at 80 % power at Holm's first-step
+level; the secondary, clearance, over the instances where both methods finished (a failure is counted once,
+in the primary outcome), as wins / ties / losses at the declared practical margin with the sign test and the
+effect (W − L)/n on the same scale with the same kind of interval, and the counts at a few margins beside it.
+Every p-value of the section is shown raw and Holm-adjusted over all of them, and "significant" is decided by
+the adjusted p only. The claims over a family are
 estimated rates with their estimands, never verdicts. Box plots of the distributions and of the paired
 differences.
 """
@@ -14,7 +18,7 @@ differences.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import matplotlib
@@ -28,10 +32,12 @@ from redbench.problem.instance_names import family_of  # noqa: E402
 from redbench.reporting.best_gaps import family_gap_blocks  # noqa: E402
 from redbench.reporting.document import Figure, Heading, Paragraph, Table  # noqa: E402
 from redbench.reporting.family_stats import (  # noqa: E402
+    ALPHA,
     POWER,
     PairedBinary,
     PairedMetric,
     claim_rates,
+    detectable_difference,
     holm,
     instance_outcomes,
     paired_binary,
@@ -101,10 +107,15 @@ def compared_families(cells: pd.DataFrame, margins: dict[str, float] | None = No
                       ) -> tuple[list[FamilyComparisons], dict[int, float], float]:
     """Every family of ``cells`` compared (``compare_family``), the Holm-adjusted p of each of their tests (by
     ``id`` of the test) over all of them, and the clearance margin (m) used: ``margins`` over
-    ``PRACTICAL_MARGINS``."""
+    ``PRACTICAL_MARGINS``. Each collision-free test's detectable difference is at Holm's first-step level
+    α/m, m the number of tests: the most stringent level a decision of the section uses."""
     margin = {**PRACTICAL_MARGINS, **(margins or {})}["min_clearance_m"]
     marked = family_cells(cells)
     comparisons = [compare_family(f, g, margin) for f, g in sorted(marked.groupby("family"), key=lambda kv: kv[0])]
+    m = sum(len(fc.collision_free) + len(fc.clearance) for fc in comparisons)
+    for fc in comparisons:
+        fc.collision_free = [replace(b, alpha=ALPHA / m, detectable=detectable_difference(
+            b.n, (b.a_only + b.b_only) / b.n if b.n else 0.0, ALPHA / m)) for b in fc.collision_free]
     tests = [t for fc in comparisons for t in (*fc.collision_free, *fc.clearance)]
     return comparisons, dict(zip((id(t) for t in tests), holm([t.p for t in tests]))), margin
 
@@ -116,16 +127,24 @@ def _rates_table(fc: FamilyComparisons) -> Table:
         ok_cells = fc.cells[(fc.cells.label == label) & (fc.cells.status == "ok")]
         med = ok_cells[[c for c, *_ in DISTRIBUTIONS]].median()
         rows.append([label, str(n), str(wilson(int(g.ok.sum()), n)), str(wilson(int(g.clear.sum()), n)),
+                     str(wilson(int(g.failed.sum()), n)), str(wilson(int(g.collided.sum()), n)),
                      _executable_rate(fc.cells[fc.cells.label == label]),
                      f"{med.max_tracking_error_m * 1e3:.3g}", f"{med.min_clearance_m * 1e3:.3g}",
                      f"{med.velocity_fluctuation:.3g}", f"{med.median_step_s * 1e6:.3g}"])
+    counts = fc.outcomes.groupby("label").scene.nunique()
+    differ = ("" if counts.nunique() == 1 else " The methods ran on different instance sets (" + ", ".join(
+        f"{label}: {n}" for label, n in counts.items()) + "): compare their rates within one set; the paired "
+        "tables below compare them on the instances both ran.")
     repeats = int(fc.outcomes.repeats.max())
     over = f" (each instance over its {repeats} repeats: ok and clear only if every repeat is)" if repeats > 1 else ""
-    return Table(f"Family {fc.family}: rates over its instances{over} with 95 % Wilson intervals (a failed run is "
-                 "neither a success nor collision free nor executable); executable as timed: within the robot's "
+    return Table(f"Family {fc.family}: rates over its instances{over} with 95 % Wilson intervals; completed and "
+                 "collision free, and its two parts: failed (did not finish) and collided (finished with a sample in "
+                 "contact), which add up to the rest; a failed run is neither a success nor executable; executable "
+                 "as timed: within the robot's "
                  "published joint velocity, acceleration (and jerk) limits at the scene's timing; medians over the "
-                 "cells that finished ok",
-                 ["method", "instances", "success", "collision free", "executable as timed", "max error [mm]",
+                 "cells that finished ok." + differ,
+                 ["method", "instances", "success", "completed and collision free", "failed", "collided",
+                  "executable as timed", "max error [mm]",
                   "min clearance [mm]", "velocity fluctuation [rad/s]", "median step [µs]"], rows)
 
 
@@ -164,29 +183,36 @@ def _strata_blocks(fc: FamilyComparisons) -> list:
 
 def _binary_table(fc: FamilyComparisons, adjusted: dict) -> Table:
     rows = [[f"{b.a} vs {b.b}", str(b.n), str(b.both), str(b.a_only), str(b.b_only), str(b.neither),
+             f"{b.a_failed} / {b.a_collided}", f"{b.b_failed} / {b.b_collided}",
              f"{_pp(b.difference)} [{_pp(b.low)}, {_pp(b.high)}]", _p(b.p), _p(adjusted[id(b)]),
              "none at this discordance" if math.isnan(b.detectable) else f"{100 * b.detectable:.1f}"]
             for b in fc.collision_free]
-    return Table(f"Family {fc.family}, primary outcome: collision free, paired on the same instances (a failed run is "
-                 "not clear). Both / only first / only second / neither clear; the difference of the two rates "
-                 "(first − second, percentage points) with Newcombe's 95 % interval; McNemar's exact p on the "
-                 "discordant pairs, raw and Holm-adjusted over every test of this section; the smallest difference "
-                 f"this n detects at {POWER * 100:.0f} % power (exact test, α = 0.05) given the observed discordant "
-                 "share",
-                 ["pair", "instances", "both", "only first", "only second", "neither", "difference [pp]",
-                  "McNemar p", "Holm p", f"detectable at {POWER * 100:.0f} % [pp]"], rows)
+    alpha = fc.collision_free[0].alpha if fc.collision_free else ALPHA
+    return Table(f"Family {fc.family}, primary outcome: completed and collision free, paired on the same instances. "
+                 "Both / only first / only second / neither clear; each method's not-clear instances split into "
+                 "failed / collided; the difference of the two rates (first − second, percentage points) with the "
+                 "exact conditional 95 % interval McNemar's test inverts (Clopper–Pearson on the discordant pairs, "
+                 "times their share: it excludes 0 exactly when McNemar p < 0.05); McNemar's exact p, raw and "
+                 "Holm-adjusted over every test of this section; the difference this pair's n detects with "
+                 f"{POWER * 100:.0f} % power at Holm's first-step level α/m = {alpha:.2g} (exact test) given the "
+                 "observed discordant share",
+                 ["pair", "instances", "both", "only first", "only second", "neither", "first failed / collided",
+                  "second failed / collided", "difference [pp]", "McNemar p", "Holm p",
+                  f"detectable at {POWER * 100:.0f} % [pp]"], rows)
 
 
 def _clearance_table(fc: FamilyComparisons, adjusted: dict, margin: float) -> Table:
-    rows = [[f"{c.a} vs {c.b}", str(c.pairs), str(c.with_failure), str(c.counts), _p(c.p), _p(adjusted[id(c)]),
-             f"{_mm(c.median)} [{_mm(c.low)}, {_mm(c.high)}]"] for c in fc.clearance]
-    return Table(f"Family {fc.family}, secondary outcome: min clearance, paired (first − second). Wins / ties / "
-                 f"losses of the first at the practical margin of {margin * 1e3:g} mm (a smaller difference is a "
-                 "tie; a failed run ranks below every clearance, two failed runs tie); the sign test on wins against "
-                 "losses, raw and Holm-adjusted; the median difference with its distribution-free 95 % interval "
-                 "(order statistics)",
-                 ["pair", "instances", "with a failed run", "wins / ties / losses", "sign test p", "Holm p",
-                  "median difference [mm]"], rows)
+    rows = [[f"{c.a} vs {c.b}", str(c.pairs), str(c.left_out), str(c.counts), _p(c.p), _p(adjusted[id(c)]),
+             f"{_pp(c.effect)} [{_pp(c.low)}, {_pp(c.high)}]"] for c in fc.clearance]
+    return Table(f"Family {fc.family}, secondary outcome: min clearance, paired (first − second) on the instances "
+                 "where both finished (an instance with a failed run is left out here: it is counted once, in the "
+                 f"primary outcome). Wins / ties / losses of the first at the practical margin of {margin * 1e3:g} "
+                 "mm (a smaller difference is a tie); the sign test on wins against losses, raw and Holm-adjusted; "
+                 "the effect on the same scale, (wins − losses) / instances in percentage points, with the exact "
+                 "conditional 95 % interval the sign test inverts (it excludes 0 exactly when the sign test's p < "
+                 "0.05, and only on differences at least the margin wide)",
+                 ["pair", "both finished", "left out (a failed run)", "wins / ties / losses", "sign test p",
+                  "Holm p", "(wins − losses) / n [pp]"], rows)
 
 
 def _sensitivity_table(fc: FamilyComparisons) -> Table:
@@ -237,18 +263,21 @@ def _knife_edge_table(fc: FamilyComparisons, adjusted: dict) -> Table | None:
                   "verdict"], rows)
 
 
-def _power_paragraph(fc: FamilyComparisons) -> Paragraph:
-    n = len(fc.strata)
+def _power_paragraph(fc: FamilyComparisons, adjusted: dict) -> Paragraph:
     parts = []
+    alpha = fc.collision_free[0].alpha if fc.collision_free else ALPHA
     for b in fc.collision_free:
         share = (b.a_only + b.b_only) / b.n if b.n else 0.0
         detect = "no difference" if math.isnan(b.detectable) else f"{100 * b.detectable:.1f} pp"
-        parts.append(f"{b.b}: {100 * share:.0f} % discordant, detects {detect}, observed {_pp(b.difference)} pp "
-                     f"({'significant' if b.p < 0.05 else 'not significant'} before adjustment)")
-    return Paragraph(f"Power on {fc.family} (n = {n}): the smallest difference in collision-free rate between "
-                     f"{fc.reference} and each method that McNemar's exact test detects with {POWER * 100:.0f} % "
-                     "power at the observed share of discordant instances. " + "; ".join(parts)
-                     + ". A difference smaller than that is not one this family's n can separate.")
+        verdict = "significant" if adjusted[id(b)] < ALPHA else "not significant"
+        parts.append(f"{b.b} (n = {b.n}): {100 * share:.0f} % discordant, 80 % power at {detect}, observed "
+                     f"{_pp(b.difference)} pp ({verdict} after Holm)")
+    return Paragraph(f"Power on {fc.family}: for each pair, on its own instances, the difference in collision-free "
+                     f"rate between {fc.reference} and the other method at which McNemar's exact test has "
+                     f"{POWER * 100:.0f} % power at Holm's first-step level α/m = {alpha:.2g}, at the observed share "
+                     "of discordant instances. " + "; ".join(parts)
+                     + ". The figure is the difference the test would detect four times in five at that level; a "
+                     "smaller difference is detected less often, not ruled out.")
 
 
 def distributions_figure(family: str, cells: pd.DataFrame, out: Path) -> Path | None:
@@ -273,17 +302,16 @@ def distributions_figure(family: str, cells: pd.DataFrame, out: Path) -> Path | 
 
 
 def paired_differences_figure(fc: FamilyComparisons, margin: float, out: Path) -> Path | None:
-    """The paired clearance differences (reference − other, mm) per method, symmetric-log scale linear within
-    the margin, the margin drawn; a failed run's ±∞ left out and counted in the label."""
+    """The paired clearance differences (reference − other, mm) per method over the instances both finished,
+    symmetric-log scale linear within the margin, the margin drawn; the instances left out for a failed run
+    counted in the label."""
     if not fc.clearance:
         return None
     fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(fc.clearance), 4.5))
     data, labels = [], []
     for c in fc.clearance:
-        finite = c.differences[np.isfinite(c.differences)] * 1e3
-        data.append(finite)
-        dropped = len(c.differences) - len(finite)
-        labels.append(c.b + (f"\n({dropped} with a failed run)" if dropped else ""))
+        data.append(c.differences * 1e3)
+        labels.append(c.b + (f"\n({c.left_out} left out: a failed run)" if c.left_out else ""))
     ax.boxplot(data, tick_labels=labels, showfliers=True)
     ax.set_yscale("symlog", linthresh=max(margin * 1e3, 1e-3))
     for sign in (-1, 1):
@@ -310,6 +338,79 @@ def _claims_table(comparisons: list[FamilyComparisons]) -> Table | None:
                  "the claims table above)", ["family", "#", "estimand", "rate", "note"], rows)
 
 
+def verdict_of(test, adjusted_p: float) -> str:
+    """A paired test's verdict in words, decided by its Holm-adjusted p only."""
+    if isinstance(test, PairedBinary):
+        if adjusted_p < ALPHA and test.difference:
+            return f"{test.a if test.difference > 0 else test.b} completes clear more often"
+        return "no difference shown"
+    if test.counts.wins + test.counts.losses == 0:
+        return "a tie (every difference under the margin)"
+    if adjusted_p < ALPHA and test.counts.wins != test.counts.losses:
+        return f"{test.a if test.counts.wins > test.counts.losses else test.b} keeps more clearance"
+    return "no difference shown"
+
+
+def _tests_by_pair(comparisons: list[FamilyComparisons], adjusted: dict) -> dict:
+    """(family, outcome, pair) → (verdict, n, Holm p) of every test."""
+    out = {}
+    for fc in comparisons:
+        for outcome, tests in (("completed and collision free", fc.collision_free), ("min clearance", fc.clearance)):
+            for test in tests:
+                n = test.n if isinstance(test, PairedBinary) else test.pairs
+                out[(fc.family, outcome, f"{test.a} vs {test.b}")] = (verdict_of(test, adjusted[id(test)]), n,
+                                                                      adjusted[id(test)])
+    return out
+
+
+def confirmatory_blocks(view, comparisons: list[FamilyComparisons], adjusted: dict) -> list:
+    """For a confirmatory run (its matrix's ``confirms`` names the exploratory matrix): what the design is, and
+    each of its verdicts beside the exploratory run's on the same family, outcome and pair, read from the
+    exploratory store beside this one (``results/<confirms>``); empty for an exploratory run."""
+    from redbench.errors import RedbenchError
+    from redbench.reporting.results_view import ResultsView
+
+    confirms = view.run["environment"].get("confirms") if view is not None else None
+    if not confirms:
+        return []
+    mine = _tests_by_pair(comparisons, adjusted)
+    ranges = ", ".join(f"{fc.family} {len(fc.strata)} instances ({_index_range(fc.outcomes.scene)})"
+                       for fc in comparisons)
+    blocks: list = [Heading("Confirmatory run"), Paragraph(
+        f"This run is confirmatory: its families, pairs, outcomes and n per family were declared in its matrix "
+        f"before it ran, on fresh instances the exploratory run `{confirms}` never used ({ranges}). Its "
+        f"{len(mine)} tests are Holm-adjusted among themselves; its verdicts are the ones to quote, the exploratory "
+        "run's are printed beside them only to show which held up.")]
+    exploratory_dir = view.directory.parent / confirms
+    try:
+        other = ResultsView(exploratory_dir)
+    except RedbenchError as exc:
+        blocks.append(Paragraph(f"The exploratory store is not beside this one ({exc}): no side-by-side table."))
+        return blocks
+    try:
+        theirs_comparisons, theirs_adjusted, _ = compared_families(other.cells, other.run["environment"].get("margins"))
+    finally:
+        other.close()
+    theirs = _tests_by_pair(theirs_comparisons, theirs_adjusted)
+    rows = []
+    for key, (verdict, n, p) in sorted(mine.items()):
+        before = theirs.get(key)
+        rows.append([*key, f"{before[0]} (n = {before[1]}, Holm p {_p(before[2])})" if before else "not tested",
+                     f"{verdict} (n = {n}, Holm p {_p(p)})",
+                     "–" if before is None else "yes" if before[0] == verdict else "no"])
+    blocks.append(Table(f"Confirmatory verdicts beside the exploratory run's (`{confirms}`), per family, outcome and "
+                        "pair: each verdict decided by its own run's Holm-adjusted p",
+                        ["family", "outcome", "pair", "exploratory", "confirmatory", "same verdict"], rows))
+    return blocks
+
+
+def _index_range(scenes: pd.Series) -> str:
+    from redbench.problem.instance_names import split_instance_name
+
+    indices = sorted({split_instance_name(s)[1] for s in scenes})
+    return f"#{indices[0]}–#{indices[-1]}" if indices else "none"
+
+
 def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = None,
                    margins: dict[str, float] | None = None, view=None) -> list:
     """The report blocks for every family in ``cells`` (empty if there is none); ``margins`` the run's
@@ -325,11 +426,13 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
         "of the file, its seed and i (`redbench show FAMILY#i`); invalid draws are rejected and redrawn."
         + "".join(f" {f}: {s.rejected} of {s.rejected + s.instances} draws rejected."
                   for f, s in (summaries or {}).items())
-        + f" Comparisons pair the methods on the same instances. The primary outcome is collision free (McNemar); "
-        f"min clearance is secondary, with a practical margin of {margin * 1e3:g} mm (a smaller difference is a tie). "
+        + " Comparisons pair the methods on the same instances. The primary outcome is completed and collision free "
+        "(McNemar), printed with its two parts (failed, collided); min clearance is secondary, compared where both "
+        f"methods finished, with a practical margin of {margin * 1e3:g} mm (a smaller difference is a tie). "
         "Max tracking error is not tested: the stepwise method tracks exactly by construction (claim 1), so every "
         f"such test is won. The section prints {tests} tests; every p-value is shown raw and Holm-adjusted over "
-        "all of them."))
+        "all of them, and a difference is called significant only by its Holm-adjusted p."))
+    blocks.extend(confirmatory_blocks(view, comparisons, adjusted))
     claims = _claims_table(comparisons)
     if claims:
         blocks.append(claims)
@@ -338,7 +441,7 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
         blocks.extend(_strata_blocks(fc))
         if fc.collision_free:
             blocks.append(_binary_table(fc, adjusted))
-            blocks.append(_power_paragraph(fc))
+            blocks.append(_power_paragraph(fc, adjusted))
         knife = _knife_edge_table(fc, adjusted)
         if knife is not None:
             blocks.append(knife)

@@ -3,10 +3,12 @@ paired comparisons with practical margins, multiplicity control and power.
 
 **Outcomes per instance and method** (``instance_outcomes``; a family matrix may repeat a cell): *ok* if
 every repeat finished ok; *clear* if ok and every repeat kept ``min_clearance_m > 0`` with no sample in
-contact (a failed cell is not clear); *clearance* the median over the repeats, −∞ for a failed cell (the
-worst rank); *engaged* if the criterion acted at some sample (``max_H > 0``: d_min came within λ), and a
-failed cell counts as engaged (it stays in the denominator of a rate over the engaged instances);
-*at q0* if the closest approach is q0's (``min_clearance_m ≥ initial_clearance_m``).
+contact; a run that is not clear either *failed* (did not finish) or *collided* (finished in contact), the
+two parts printed beside the rate; *clearance* the median over the repeats (compared only where both
+methods finished: a failure is counted once, in the primary outcome); *engaged* if the criterion acted at
+some sample (``max_H > 0``: d_min came within λ), and a failed cell counts as engaged (it stays in the
+denominator of a rate over the engaged instances); *at q0* if the closest approach is q0's
+(``min_clearance_m ≥ initial_clearance_m``).
 
 **Strata per instance** (``strata``): *q0-bound*, every method's closest approach is at q0 (no method
 changes its clearance); *none clear*, no method is collision free; *informative*, neither.
@@ -14,23 +16,26 @@ changes its clearance); *none clear*, no method is collision free; *informative*
 **Formulas**
 * a rate k/n with its 95 % **Wilson score interval** (``scipy.stats.binomtest(k, n).proportion_ci(
   method="wilson")``): ``(p̂ + z²/2n ± z sqrt(p̂(1 − p̂)/n + z²/4n²)) / (1 + z²/n)``;
-* the primary paired outcome, collision free: with ``b`` instances where only A is clear and ``c`` where
-  only B is, **McNemar's exact test** ``p = binomtest(b, b + c, 0.5)`` (two-sided), the paired difference
-  of rates ``(b − c)/n`` with **Newcombe's hybrid score interval** (his method 10, Stat. Med. 17:2635,
-  1998) from the Wilson intervals (l₁, u₁), (l₂, u₂) of the two marginal rates p₁, p₂:
-  ``[D − sqrt((p₁−l₁)² − 2φ(p₁−l₁)(u₂−p₂) + (u₂−p₂)²), D + sqrt((p₂−l₂)² − 2φ(p₂−l₂)(u₁−p₁) + (u₁−p₁)²)]``,
-  φ the table's phi coefficient (``(ad − bc)/sqrt(row and column totals)``, its numerator shrunk by n/2
-  when ad − bc > n/2, set to 0 when 0 ≤ ad − bc ≤ n/2);
+* the primary paired outcome, completed and collision free: with ``b`` instances where only A is clear and
+  ``c`` where only B is, **McNemar's exact test** ``p = binomtest(b, b + c, 0.5)`` (two-sided; at 1/2 the
+  binomial is symmetric, so this is twice the smaller tail), and the paired difference of rates
+  ``(b − c)/n`` with the **exact conditional interval** that test inverts: the Clopper–Pearson interval
+  [θ_L, θ_U] of θ = b/(b + c) (``proportion_ci(method="exact")``) carried to the difference as
+  ``ψ̂ (2θ − 1)``, ψ̂ = (b + c)/n the observed discordant share; it excludes 0 exactly when p < 0.05, and is
+  conditional on ψ̂ (no discordant pair: the interval is [0, 0] and p = 1);
 * its **power** (``mcnemar_power``): with a discordant share ψ and a difference δ, D ~ Bin(n, ψ)
   discordant pairs of which b ~ Bin(D, (ψ + δ)/2ψ), summed exactly over the exact test's rejection
-  region at α; ``detectable_difference`` the smallest δ reaching 80 % (bisection);
-* secondary, a metric such as the clearance: differences A − B; a **win** is a difference at least the
-  practical margin in A's favour, a **loss** one in B's, anything smaller a **tie**; the two-sided
-  **sign test** on wins against losses (``binomtest(wins, wins + losses)``); the **median difference**
-  with its distribution-free 95 % interval from the order statistics (``scipy.stats.quantile_test(d, p=0.5)
-  .confidence_interval``: exact coverage ≥ 95 %, no resampling, so no seed moves a printed digit);
+  region at α; ``detectable_difference`` the smallest δ reaching 80 % (bisection), stated in the report at
+  Holm's first-step level α/m (m the tests of the section) and each pair's own n;
+* secondary, a metric such as the clearance, over the instances where **both** finished: differences A − B;
+  a **win** is a difference at least the practical margin in A's favour, a **loss** one in B's, anything
+  smaller a **tie**; the two-sided **sign test** on wins against losses (``binomtest(wins, wins + losses)``)
+  and, on the same scale, the effect **(W − L)/n** with the same exact conditional interval (wins and losses
+  the discordant pairs): an effect whose interval excludes 0 is one at least the margin wide, never one of
+  numerical noise;
 * **Holm**'s step-down adjustment over every test a report prints (``statsmodels.stats.multitest.
-  multipletests(method="holm")``): the i-th smallest of m p-values times (m − i + 1), made monotone.
+  multipletests(method="holm")``): the i-th smallest of m p-values times (m − i + 1), made monotone; every
+  word "significant" is decided by the adjusted p.
 """
 
 from __future__ import annotations
@@ -81,8 +86,8 @@ def wilson(k: int, n: int, confidence: float = CONFIDENCE) -> Rate:
 # ---------------------------------------------------------------------------------------------- outcomes
 
 def instance_outcomes(cells: pd.DataFrame) -> pd.DataFrame:
-    """One row per (scene, label) over the repeats: ok, clear, clearance (−∞ if failed), max_error (+∞ if
-    failed), engaged, at_q0, repeats (see the module docstring)."""
+    """One row per (scene, label) over the repeats: ok, clear, failed, collided, clearance (−∞ if failed),
+    max_error (+∞ if failed), engaged, at_q0, repeats (see the module docstring)."""
     frame = cells.copy()
     ok_row = frame.status == "ok"
     frame["_clear"] = ok_row & (frame.min_clearance_m > 0) & (frame.collisions == 0)
@@ -98,6 +103,8 @@ def instance_outcomes(cells: pd.DataFrame) -> pd.DataFrame:
     out["max_error"] = out.max_error.where(out.ok, np.inf)
     out["clear"] = out.clear & out.ok
     out["at_q0"] = out.at_q0 & out.ok
+    out["failed"] = ~out.ok
+    out["collided"] = out.ok & ~out.clear
     return out.reset_index()
 
 
@@ -119,8 +126,9 @@ def _wide(outcomes: pd.DataFrame, column: str) -> pd.DataFrame:
 @dataclass(frozen=True)
 class PairedBinary:
     """A against B on a yes/no outcome over the n instances both ran: ``both``, ``a_only`` (b),
-    ``b_only`` (c), ``neither``; McNemar's exact p; the difference of rates with Newcombe's interval; the
-    smallest difference the n detects at ``POWER`` given the observed discordant share."""
+    ``b_only`` (c), ``neither``; McNemar's exact p; the difference of rates with the exact conditional
+    interval the test inverts; the parts of each method's "no" (``a_failed``, ``a_collided``, …); and the
+    smallest difference the n detects at ``POWER`` at level ``alpha`` given the observed discordant share."""
 
     a: str
     b: str
@@ -134,6 +142,11 @@ class PairedBinary:
     low: float
     high: float
     detectable: float
+    alpha: float = ALPHA
+    a_failed: int = 0
+    a_collided: int = 0
+    b_failed: int = 0
+    b_collided: int = 0
 
 
 def mcnemar_exact(a_only: int, b_only: int) -> float:
@@ -143,23 +156,20 @@ def mcnemar_exact(a_only: int, b_only: int) -> float:
     return float(stats.binomtest(a_only, discordant, 0.5).pvalue) if discordant else 1.0
 
 
-def newcombe_paired_interval(both: int, a_only: int, b_only: int, neither: int,
-                             confidence: float = CONFIDENCE) -> tuple[float, float]:
-    """Newcombe's method-10 interval for p_A − p_B on paired data (formula in the module docstring)."""
-    n = both + a_only + b_only + neither
+def conditional_difference(first: int, second: int, n: int, confidence: float = CONFIDENCE
+                           ) -> tuple[float, float, float]:
+    """``(first − second)/n`` with the exact conditional interval the sign (McNemar) test inverts: the
+    Clopper–Pearson interval [θ_L, θ_U] of θ = first/(first + second), carried to ``ψ̂ (2θ − 1)`` with
+    ψ̂ = (first + second)/n (module docstring); (0, 0, 0) with no discordant pair, NaN with n = 0."""
     if n == 0:
-        return float("nan"), float("nan")
-    p1, p2 = (both + a_only) / n, (both + b_only) / n
-    r1, r2 = wilson(both + a_only, n, confidence), wilson(both + b_only, n, confidence)
-    l1, u1, l2, u2 = r1.low, r1.high, r2.low, r2.high
-    margins = (both + a_only) * (b_only + neither) * (both + b_only) * (a_only + neither)
-    cross = both * neither - a_only * b_only
-    numerator = cross - n / 2 if cross > n / 2 else (cross if cross < 0 else 0.0)
-    phi = numerator / np.sqrt(margins) if margins > 0 else 0.0
-    d = p1 - p2
-    low = d - np.sqrt(max((p1 - l1) ** 2 - 2 * phi * (p1 - l1) * (u2 - p2) + (u2 - p2) ** 2, 0.0))
-    high = d + np.sqrt(max((p2 - l2) ** 2 - 2 * phi * (p2 - l2) * (u1 - p1) + (u1 - p1) ** 2, 0.0))
-    return float(max(low, -1.0)), float(min(high, 1.0))
+        return float("nan"), float("nan"), float("nan")
+    discordant = first + second
+    if discordant == 0:
+        return 0.0, 0.0, 0.0
+    interval = stats.binomtest(int(first), int(discordant), 0.5).proportion_ci(confidence_level=confidence,
+                                                                                method="exact")
+    share = discordant / n
+    return (first - second) / n, share * (2 * float(interval.low) - 1), share * (2 * float(interval.high) - 1)
 
 
 def _lower_critical(discordant: np.ndarray, alpha: float) -> np.ndarray:
@@ -195,17 +205,25 @@ def detectable_difference(n: int, discordant_share: float, alpha: float = ALPHA,
     return high
 
 
-def paired_binary(outcomes: pd.DataFrame, a: str, b: str, column: str = "clear") -> PairedBinary:
-    """A against B on the yes/no ``column`` over the instances both methods ran (a failed run is a no)."""
+def paired_binary(outcomes: pd.DataFrame, a: str, b: str, column: str = "clear", alpha: float = ALPHA
+                  ) -> PairedBinary:
+    """A against B on the yes/no ``column`` over the instances both methods ran (a failed run is a no, and
+    counted as a failure in the parts), the detectable difference at level ``alpha``."""
     wide = _wide(outcomes, column)
     both_ran = wide[[a, b]].dropna() if a in wide and b in wide else pd.DataFrame(columns=[a, b])
     x, y = both_ran[a].astype(bool).to_numpy(), both_ran[b].astype(bool).to_numpy()
     n11, n10, n01, n00 = int((x & y).sum()), int((x & ~y).sum()), int((~x & y).sum()), int((~x & ~y).sum())
     n = len(x)
-    low, high = newcombe_paired_interval(n11, n10, n01, n00)
+    difference, low, high = conditional_difference(n10, n01, n)
     share = (n10 + n01) / n if n else 0.0
-    return PairedBinary(a, b, n, n11, n10, n01, n00, mcnemar_exact(n10, n01),
-                        (n10 - n01) / n if n else float("nan"), low, high, detectable_difference(n, share))
+    parts = {}
+    for name, label in (("a", a), ("b", b)):
+        for part in ("failed", "collided"):
+            values = _wide(outcomes, part)[label].reindex(both_ran.index) if part in outcomes and len(both_ran) \
+                else pd.Series(dtype=bool)
+            parts[f"{name}_{part}"] = int(values.fillna(False).astype(bool).sum())
+    return PairedBinary(a, b, n, n11, n10, n01, n00, mcnemar_exact(n10, n01), difference, low, high,
+                        detectable_difference(n, share, alpha), alpha, **parts)
 
 
 # -------------------------------------------------------------------------------- paired, continuous
@@ -252,20 +270,21 @@ def median_interval(differences: np.ndarray, confidence: float = CONFIDENCE) -> 
 
 @dataclass(frozen=True)
 class PairedMetric:
-    """A against B on a metric over the instances both ran: differences A − B (a failed run at its
-    worst rank), counts at the margin and at each sensitivity margin, the sign test at the margin, the
-    median difference with its interval, and how many pairs held a failed run."""
+    """A against B on a metric over the instances where both finished: differences A − B, counts at the
+    margin and at each sensitivity margin, the sign test at the margin, the effect (W − L)/n with its exact
+    conditional interval, and how many instances were left out because a run failed (a failure is counted
+    once, in the primary outcome)."""
 
     a: str
     b: str
     metric: str
     higher_is_better: bool
     pairs: int
-    with_failure: int
+    left_out: int
     margin: float
     counts: WinTieLoss
     p: float
-    median: float
+    effect: float
     low: float
     high: float
     sensitivity: dict[float, WinTieLoss] = field(default_factory=dict)
@@ -274,17 +293,17 @@ class PairedMetric:
 
 def paired_metric(outcomes: pd.DataFrame, a: str, b: str, column: str, margin: float, higher_is_better: bool = True,
                   sensitivity: tuple[float, ...] = ()) -> PairedMetric:
-    """A against B on the outcome ``column`` (``clearance``: −∞ for a failed run)."""
+    """A against B on the outcome ``column`` over the instances both ran and both finished."""
     wide = _wide(outcomes, column)
     ran = _wide(outcomes, "ok")
     both = wide[[a, b]].dropna(how="any") if a in wide and b in wide else pd.DataFrame(columns=[a, b])
-    with np.errstate(invalid="ignore"):
-        d = (both[a] - both[b]).to_numpy(float)
-    failed = int((~ran.loc[both.index, [a, b]].astype(bool)).any(axis=1).sum()) if len(both) else 0
+    finished = ran.loc[both.index, [a, b]].astype(bool).all(axis=1) if len(both) else pd.Series(dtype=bool)
+    kept = both[finished.to_numpy()] if len(both) else both
+    d = (kept[a] - kept[b]).to_numpy(float)
     counts = win_tie_loss(d, margin, higher_is_better)
-    median, low, high = median_interval(d)
-    return PairedMetric(a, b, column, higher_is_better, len(d), failed, margin, counts,
-                        sign_test(counts.wins, counts.losses), median, low, high,
+    effect, low, high = conditional_difference(counts.wins, counts.losses, len(d))
+    return PairedMetric(a, b, column, higher_is_better, len(d), len(both) - len(kept), margin, counts,
+                        sign_test(counts.wins, counts.losses), effect, low, high,
                         {m: win_tie_loss(d, m, higher_is_better) for m in sensitivity}, d)
 
 

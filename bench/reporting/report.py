@@ -61,7 +61,8 @@ MAX_FAILURES_SHOWN = 50
 
 
 def family_summaries(cells: pd.DataFrame) -> dict:
-    """Per family in the run, its draw summary (instances, rejections), recomputed from the family file."""
+    """Per family in the run, its draw summary (instances, rejections) over the run's range of instances,
+    recomputed from the family file."""
     from redbench.errors import RedbenchError
     from redbench.problem.families import resolve_family_path, summarise
     from redbench.problem.instance_names import split_instance_name
@@ -69,8 +70,8 @@ def family_summaries(cells: pd.DataFrame) -> dict:
     out = {}
     for family, group in family_cells(cells).groupby("family"):
         try:
-            count = 1 + max(split_instance_name(scene)[1] for scene in group.scene)
-            out[family] = summarise(resolve_family_path(family), count)
+            indices = [split_instance_name(scene)[1] for scene in group.scene]
+            out[family] = summarise(resolve_family_path(family), 1 + max(indices) - min(indices), min(indices))
         except RedbenchError:  # a family file that has changed or gone: no summary
             continue
     return out
@@ -143,6 +144,13 @@ def summary_table(cells: pd.DataFrame) -> Table:
         rows.append([label, str(g.scene.nunique()), str(len(g)), f"{100 * ok.mean():.0f}%",
                      f"{100 * comparable(g).mean():.0f}%", f"{100 * (ok & (g.collisions == 0)).mean():.0f}%"]
                     + [fmt(sgm[col].get(label, float("nan"))) for col, _, _ in SUMMARY_METRICS])
+    sets = {label: frozenset(ran[ran.label == label].scene) for label in labels}
+    every = frozenset(ran.scene)
+    fewer = [f"{label} ({len(s)} of {len(every)}: not {', '.join(sorted(every - s))})"
+             for label, s in sets.items() if s != every]
+    differ = ("" if not fewer else " The rows do not all share one scene set, so their ratios are over different "
+              "scenes: " + "; ".join(fewer) + ". Compare those rows with the others scene by scene (the per-scene "
+              "tables).")
     header = ["method", "scenes", "cells", "success", "comparable", "collision free"] + [
         f"{h} (SGM ratio)" for _, h, _ in SUMMARY_METRICS]
     return Table("Summary across scenes, per method and parameters over the scenes it ran (success: finished; "
@@ -153,7 +161,7 @@ def summary_table(cells: pd.DataFrame) -> Table:
                  "not depend on the sampling period are pooled across scenes of different periods: velocity "
                  "variation (total variation of each revolute joint's velocity) and joint travel per metre of path "
                  "stand in for the per-sample velocity fluctuation and RMS acceleration, which are compared within "
-                 "a scene only", header, rows)
+                 "a scene only." + differ, header, rows)
 
 
 def _timing_conditions(timing: dict | None) -> str:
@@ -362,11 +370,14 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
         checks = [c for c in spatial_checks(view, spatial) if c.verdict != MISSING]
         if checks:
             doc.add(Heading("Beyond the paper: the stepwise method on spatial arms"))
-            doc.add(Table("The stepwise method with the analytic manifold tracks the full pose exactly (≤ 1e-9 m and "
-                          "rad at every sample, harness FK) and keeps every link clear (coal); the numeric manifold "
-                          "follows the same path (max |Δq| ≤ 1e-8); per-step medians side by side",
-                          ["scene", "analytic manifold", "numeric vs analytic", "step time", "verdict"],
-                          [[c.scene, c.tracking, c.same_path, c.step_times, c.verdict] for c in checks]))
+            doc.add(Table("The stepwise method on spatial arms, one verdict per clause: with the analytic manifold it "
+                          "tracks the full pose exactly (≤ 1e-9 m and rad at every sample, harness FK); it keeps every "
+                          "link clear (coal) on this one scene, a single instance (the family drawn around the scene "
+                          "gives the rate over many); the numeric manifold follows the same path (max |Δq| ≤ 1e-8); "
+                          "per-step medians side by side, not judged",
+                          ["scene", "analytic manifold", "tracks exactly", "every link clear", "numeric vs analytic",
+                           "same path", "step time"],
+                          [[c.scene, c.tracking, c.exact, c.clear, c.same_path, c.same, c.step_times] for c in checks]))
 
         doc.add(Heading("Summary"))
         if not cells.empty:

@@ -18,6 +18,11 @@ A matrix file::
     [margins]                              # practical margins of paired comparisons (SI; metrics.PRACTICAL_MARGINS)
     min_clearance_m = 0.001
 
+    confirms = "families"                  # a confirmatory run: the exploratory matrix whose verdicts it tests
+
+A family in ``scenes`` is ``FAMILY:N`` (instances 0 … N−1) or ``FAMILY:START-END`` (instances START … END,
+inclusive: fresh instances for a confirmatory run).
+
 Each cell has a key: sha256 of the scene file's content, the method, its parameters, the
 repeat and the code version.
 """
@@ -47,9 +52,10 @@ MATRICES_DIR = Path(__file__).resolve().parent.parent / "matrices"
 MAX_CELLS = 100_000  # a matrix expanding to more is refused before it is expanded further
 MAX_REPEATS = 1_000
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
-_TOP = {"name", "description", "repeats", "timing_repeats", "groups", "filters", "plugins", "margins"}
+_TOP = {"name", "description", "repeats", "timing_repeats", "groups", "filters", "plugins", "margins", "confirms"}
 _GROUP = {"scenes", "methods", "params", "repeats", "timing_repeats", "series"}
-_FAMILY_SCENE = re.compile(r"^(?P<family>[^:]+):(?P<count>\d+)$")  # "planar3r-near-path:1000"
+# "planar3r-near-path:1000" (instances 0 … 999) or "panda-pose-clutter:5000-5199" (5000 … 5199)
+_FAMILY_SCENE = re.compile(r"^(?P<family>[^:]+):(?:(?P<start>\d+)-(?P<end>\d+)|(?P<count>\d+))$")
 MAX_FAMILY_INSTANCES = 100_000
 
 
@@ -83,6 +89,7 @@ class Matrix:
     cells: tuple[Cell, ...]
     plugins: tuple[str, ...] = field(default=())
     margins: dict[str, float] = field(default_factory=dict)  # the practical margins its reports use (SI)
+    confirms: str | None = None  # the exploratory matrix a confirmatory run tests (reports print both side by side)
     only: str | None = None  # the --only pattern that selected ``cells`` (None: the whole matrix)
     matrix_cells: int = 0  # the cells of the whole matrix, before ``only``
 
@@ -116,7 +123,8 @@ def cell_key(scene_content: bytes, method: str, params: dict[str, Any], repeat: 
 
 def _expand_families(group: TableReader, scenes: list[str], scene_cache: dict,
                      instance_paths: dict[str, tuple[str, int]]) -> list[str]:
-    """``FAMILY:N`` entries expanded into the names ``FAMILY#0`` … ``FAMILY#N−1``, each instance drawn
+    """``FAMILY:N`` entries expanded into the names ``FAMILY#0`` … ``FAMILY#N−1`` (``FAMILY:START-END`` into
+    ``FAMILY#START`` … ``FAMILY#END``), each instance drawn
     (and its content and defaults put in ``scene_cache``); a family that rejects most of its draws,
     or an unknown family, fails naming the group's ``scenes`` key."""
     from redbench.problem.families import instance_scene, resolve_family_path, summarise
@@ -127,13 +135,21 @@ def _expand_families(group: TableReader, scenes: list[str], scene_cache: dict,
         if match is None:
             out.append(scene)
             continue
-        count = int(match["count"])
-        if not 1 <= count <= MAX_FAMILY_INSTANCES:
-            raise group.fail("scenes", f"{scene!r}: a family's instance count must be in [1, {MAX_FAMILY_INSTANCES}]")
+        if match["count"] is not None:
+            start, count = 0, int(match["count"])
+            if not 1 <= count <= MAX_FAMILY_INSTANCES:
+                raise group.fail("scenes", f"{scene!r}: a family's instance count must be in "
+                                           f"[1, {MAX_FAMILY_INSTANCES}]")
+        else:
+            start, end = int(match["start"]), int(match["end"])
+            count = end - start + 1
+            if not (end >= start and count <= MAX_FAMILY_INSTANCES and end < 10 * MAX_FAMILY_INSTANCES):
+                raise group.fail("scenes", f"{scene!r}: a family's instance range START-END needs START ≤ END < "
+                                           f"{10 * MAX_FAMILY_INSTANCES}, at most {MAX_FAMILY_INSTANCES} instances")
         try:
             family_path = resolve_family_path(match["family"])
-            summarise(family_path, count)
-            for i in range(count):
+            summarise(family_path, count, start)
+            for i in range(start, start + count):
                 spec = instance_scene(family_path, i)
                 scene_cache[spec.name] = (spec.content, spec.method_defaults)
                 instance_paths[spec.name] = (f"{family_path}#{i}", i)
@@ -235,6 +251,9 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
     margin_table = top.sub("margins", {})
     margin_table.check_keys(set(PRACTICAL_MARGINS))
     margins = {**PRACTICAL_MARGINS, **{m: margin_table.number(m, nonnegative=True) for m in margin_table.table}}
+    confirms = top.string("confirms", "") or None
+    if confirms is not None and not _NAME.fullmatch(confirms):
+        raise top.fail("confirms", f"{confirms!r} is not a plain matrix name (the exploratory matrix this run tests)")
     filters = top.sub("filters", {})
     filters.check_keys({"exclude"})
     exclude = filters.strings("exclude", [], nonempty=False)
@@ -311,4 +330,4 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                         if same not in cells or cells[same].timing_repeats < cell.timing_repeats:
                             cells[same] = cell  # a cell asked for by two groups: the one with more timing
     ordered = tuple(sorted(cells.values(), key=lambda c: (c.scene, c.method, canonical_params(c.params), c.repeat)))
-    return Matrix(name, path, description, ordered, plugins, margins, only, len(whole))
+    return Matrix(name, path, description, ordered, plugins, margins, confirms, only, len(whole))

@@ -299,6 +299,8 @@ def _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progr
     env["methods"] = {c.method: c.method_origin for c in matrix.cells}  # built-in, distribution or file
     env["method_summaries"], env["method_departures"], env["method_like_for_like"] = _summaries(matrix)
     env["margins"] = dict(matrix.margins)  # the practical margins the reports of this run use (SI)
+    if matrix.confirms:
+        env["confirms"] = matrix.confirms  # the exploratory matrix this confirmatory run tests
     if getattr(matrix, "only", None):  # a subset: reports and exports of this run say so
         env["subset"] = {"only": matrix.only, "cells": len(matrix.cells), "matrix_cells": matrix.matrix_cells}
     try:

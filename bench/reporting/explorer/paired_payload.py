@@ -3,13 +3,14 @@
 The numbers are the report's own (``family_report.compared_families``): per family, its reference method
 (stepwise where it ran) against every other, on the instances both ran.
 
-* **collision free** (primary): both / only the reference / only the other / neither clear (a failed run is
-  not clear), the difference of rates (reference − other) with Newcombe's 95 % interval, McNemar's exact p,
-  raw and Holm-adjusted, and the difference the family's n detects at 80 % power;
-* **min clearance** (secondary): wins / ties / losses of the reference at the practical margin (a smaller
-  difference is a tie; a failed run ranks below every clearance, two failed runs tie), how many pairs hold a
-  failed run, the sign test's p raw and Holm-adjusted, and the median difference with its order-statistic
-  95 % interval (m; ±∞ where the failed runs decide it).
+* **completed and collision free** (primary): both / only the reference / only the other / neither clear, each
+  method's failed and collided instances, the difference of rates (reference − other) with the exact
+  conditional 95 % interval McNemar's test inverts, McNemar's exact p, raw and Holm-adjusted, and the difference
+  the pair's n detects at 80 % power at Holm's first-step level;
+* **min clearance** (secondary), over the instances where both finished: wins / ties / losses of the
+  reference at the practical margin (a smaller difference is a tie), how many instances were left out for a
+  failed run (counted once, in the primary), the sign test's p raw and Holm-adjusted, and the effect
+  (wins − losses) / n with the exact conditional interval the sign test inverts.
 
 Holm's adjustment runs over every test of every family in the store, as the report's does, so the explorer
 and the report print the same adjusted p. Non-finite numbers go to the page as strings ("inf", "-inf",
@@ -44,12 +45,13 @@ def paired_payload(cells: pd.DataFrame, margins: dict[str, float] | None = None)
             "instances": int(len(fc.strata)),
             "collision_free": [
                 {"a": b.a, "b": b.b, "n": b.n, "both": b.both, "a_only": b.a_only, "b_only": b.b_only,
-                 "neither": b.neither, "difference": _value(b.difference), "low": _value(b.low),
+                 "neither": b.neither, "a_failed": b.a_failed, "a_collided": b.a_collided, "b_failed": b.b_failed,
+                 "b_collided": b.b_collided, "difference": _value(b.difference), "low": _value(b.low),
                  "high": _value(b.high), "p": _value(b.p), "holm": _value(adjusted[id(b)]),
-                 "detectable": _value(b.detectable)} for b in fc.collision_free],
+                 "detectable": _value(b.detectable), "alpha": b.alpha} for b in fc.collision_free],
             "clearance": [
-                {"a": c.a, "b": c.b, "pairs": c.pairs, "with_failure": c.with_failure, "wins": c.counts.wins,
+                {"a": c.a, "b": c.b, "pairs": c.pairs, "left_out": c.left_out, "wins": c.counts.wins,
                  "ties": c.counts.ties, "losses": c.counts.losses, "p": _value(c.p), "holm": _value(adjusted[id(c)]),
-                 "median": _value(c.median), "low": _value(c.low), "high": _value(c.high)} for c in fc.clearance],
+                 "effect": _value(c.effect), "low": _value(c.low), "high": _value(c.high)} for c in fc.clearance],
         }
     return {"families": families, "tests": len(adjusted), "margin_m": margin}

@@ -541,8 +541,6 @@
   const finite = (v) => typeof v === "number";
   const pValue = (v) => (finite(v) ? v.toPrecision(2) : "–");
   const points = (v) => (finite(v) ? `${v >= 0 ? "+" : "−"}${Math.abs(100 * v).toFixed(1)}` : "–");
-  const millimetres = (v) => (finite(v) ? (1e3 * v).toPrecision(3).replace("-", "−") : v === "inf" ? "∞" :
-    v === "-inf" ? "−∞" : "–");
   function numberCell(text, stored) {
     return el("td", { class: "num", "data-value": String(stored), title: String(stored) }, text);
   }
@@ -552,15 +550,19 @@
     if (!P) return;
     const alpha = 0.05, ref = P.reference;
     box.append(el("h3", null, `Paired tests on ${group}'s ${P.instances} instances: ${ref} against each method`),
-      el("p", { class: "paired-note" }, `As the report prints them. A failed run is not collision free and ranks ` +
-        `below every clearance (two failed runs tie). Each p is shown raw and Holm-adjusted over all ${D.paired.tests} ` +
+      el("p", { class: "paired-note" }, `As the report prints them. A failed run is counted once: not completed and ` +
+        `collision free in the primary outcome, and left out of the clearance comparison (compared where both ` +
+        `finished). Each p is shown raw and Holm-adjusted over all ${D.paired.tests} ` +
         `tests of this store's families; a verdict needs Holm p < ${alpha}. A clearance difference under the practical ` +
         `margin of ${fmt(D.paired.margin_m * 1e3)} mm is a tie.`));
     const binary = el("table", { id: "paired-collision-free" });
-    binary.append(el("caption", null, "Collision free (primary outcome): instances clear for both, one or neither; " +
-      "the difference of the two rates with Newcombe's 95 % interval; McNemar's exact test on the discordant instances"));
+    binary.append(el("caption", null, "Completed and collision free (primary outcome): instances clear for both, one " +
+      "or neither; each method's failed / collided instances; the difference of the two rates with the exact " +
+      "conditional 95 % interval McNemar's test inverts; McNemar's exact test on the discordant instances; the " +
+      "difference detected with 80 % power at Holm's first-step level"));
     binary.append(el("thead", null, el("tr", null, ["pair", "instances", "both", `only ${ref}`, "only the other",
-      "neither", "difference [pp]", "McNemar p", "Holm p", "detectable at 80 % power [pp]", "verdict"].map((h) => el("th", null, h)))));
+      "neither", `${ref} failed / collided`, "other failed / collided", "difference [pp]", "McNemar p", "Holm p",
+      "detectable at 80 % power [pp]", "verdict"].map((h) => el("th", null, h)))));
     const bBody = el("tbody");
     for (const t of P.collision_free) {
       const verdict = finite(t.holm) && t.holm < alpha ? `${t.a_only > t.b_only ? t.a : t.b} clear more often`
@@ -568,6 +570,8 @@
       bBody.append(el("tr", { "data-pair": `${t.a} vs ${t.b}` }, el("td", null, `${t.a} vs ${t.b}`),
         numberCell(t.n, t.n), numberCell(t.both, t.both), numberCell(t.a_only, t.a_only), numberCell(t.b_only, t.b_only),
         numberCell(t.neither, t.neither),
+        el("td", { class: "num" }, `${t.a_failed} / ${t.a_collided}`),
+        el("td", { class: "num" }, `${t.b_failed} / ${t.b_collided}`),
         numberCell(`${points(t.difference)} [${points(t.low)}, ${points(t.high)}]`, t.difference),
         numberCell(pValue(t.p), t.p), numberCell(pValue(t.holm), t.holm),
         numberCell(finite(t.detectable) ? (100 * t.detectable).toFixed(1) : "none at this discordance", t.detectable),
@@ -575,21 +579,21 @@
     }
     binary.append(bBody);
     const metric = el("table", { id: "paired-clearance" });
-    metric.append(el("caption", null, `Min clearance (secondary outcome), ${ref} − the other: wins / ties / losses of ` +
-      `${ref} at the ${fmt(D.paired.margin_m * 1e3)} mm margin, the sign test on wins against losses, the median ` +
-      "difference with its distribution-free 95 % interval (order statistics; ±∞ where failed runs decide it)"));
-    metric.append(el("thead", null, el("tr", null, ["pair", "instances", "with a failed run", "wins / ties / losses",
-      "sign test p", "Holm p", "median difference [mm]", "verdict"].map((h) => el("th", null, h)))));
+    metric.append(el("caption", null, `Min clearance (secondary outcome), ${ref} − the other, where both finished: ` +
+      `wins / ties / losses of ${ref} at the ${fmt(D.paired.margin_m * 1e3)} mm margin, the sign test on wins ` +
+      "against losses, the effect (wins − losses) / n with the exact conditional 95 % interval the sign test inverts"));
+    metric.append(el("thead", null, el("tr", null, ["pair", "both finished", "left out (a failed run)",
+      "wins / ties / losses", "sign test p", "Holm p", "(wins − losses) / n [pp]", "verdict"].map((h) => el("th", null, h)))));
     const mBody = el("tbody");
     for (const t of P.clearance) {
       const verdict = finite(t.holm) && t.holm < alpha ? `${t.wins > t.losses ? t.a : t.b} keeps more clearance`
         : t.wins + t.losses === 0 ? "tie (every difference under the margin)" : "no difference shown";
       mBody.append(el("tr", { "data-pair": `${t.a} vs ${t.b}` }, el("td", null, `${t.a} vs ${t.b}`),
-        numberCell(t.pairs, t.pairs), numberCell(t.with_failure, t.with_failure),
+        numberCell(t.pairs, t.pairs), numberCell(t.left_out, t.left_out),
         el("td", { class: "num", "data-wins": t.wins, "data-ties": t.ties, "data-losses": t.losses },
           `${t.wins} / ${t.ties} / ${t.losses}`),
         numberCell(pValue(t.p), t.p), numberCell(pValue(t.holm), t.holm),
-        numberCell(`${millimetres(t.median)} [${millimetres(t.low)}, ${millimetres(t.high)}]`, t.median),
+        numberCell(`${points(t.effect)} [${points(t.low)}, ${points(t.high)}]`, t.effect),
         el("td", null, verdict)));
     }
     metric.append(mBody);
