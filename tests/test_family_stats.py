@@ -238,6 +238,11 @@ def test_power_is_stated_at_holms_first_step_level_with_each_pairs_own_n():
         (b,) = fc.collision_free
         share = (b.a_only + b.b_only) / b.n
         assert b.n == n and b.alpha == pytest.approx(0.05 / 4)
+        # the interval is simultaneous over the 4 tests: Clopper–Pearson at 1 − 0.05/4, by statsmodels
+        from statsmodels.stats.proportion import proportion_confint
+        low_theta, high_theta = proportion_confint(b.a_only, b.a_only + b.b_only, alpha=0.05 / 4, method="beta")
+        assert (b.low, b.high) == pytest.approx((share * (2 * low_theta - 1), share * (2 * high_theta - 1)))
+        assert (b.low > 0 or b.high < 0) <= (adjusted[id(b)] < 0.05)  # an interval clear of 0: Holm significant
         at_holm, at_alpha = detectable_difference(n, share, 0.05 / 4), detectable_difference(n, share, 0.05)
         assert math.isnan(b.detectable) == math.isnan(at_holm)
         if n == 40:

@@ -37,6 +37,7 @@ from redbench.reporting.family_stats import (  # noqa: E402
     PairedBinary,
     PairedMetric,
     claim_rates,
+    conditional_difference,
     detectable_difference,
     holm,
     instance_outcomes,
@@ -108,14 +109,21 @@ def compared_families(cells: pd.DataFrame, margins: dict[str, float] | None = No
     """Every family of ``cells`` compared (``compare_family``), the Holm-adjusted p of each of their tests (by
     ``id`` of the test) over all of them, and the clearance margin (m) used: ``margins`` over
     ``PRACTICAL_MARGINS``. Each collision-free test's detectable difference is at Holm's first-step level
-    α/m, m the number of tests: the most stringent level a decision of the section uses."""
+    α/m, m the number of tests: the most stringent level a decision of the section uses; and every interval
+    is simultaneous over the m tests (Bonferroni, level 1 − α/m): one excludes 0 exactly when its raw p is
+    below α/m, which puts its Holm-adjusted p below α too, so no interval clears 0 beside a "no difference"."""
     margin = {**PRACTICAL_MARGINS, **(margins or {})}["min_clearance_m"]
     marked = family_cells(cells)
     comparisons = [compare_family(f, g, margin) for f, g in sorted(marked.groupby("family"), key=lambda kv: kv[0])]
     m = sum(len(fc.collision_free) + len(fc.clearance) for fc in comparisons)
+    level = 1 - ALPHA / m if m else 1 - ALPHA
     for fc in comparisons:
         fc.collision_free = [replace(b, alpha=ALPHA / m, detectable=detectable_difference(
-            b.n, (b.a_only + b.b_only) / b.n if b.n else 0.0, ALPHA / m)) for b in fc.collision_free]
+            b.n, (b.a_only + b.b_only) / b.n if b.n else 0.0, ALPHA / m),
+            **dict(zip(("low", "high"), conditional_difference(b.a_only, b.b_only, b.n, level)[1:])))
+            for b in fc.collision_free]
+        fc.clearance = [replace(c, **dict(zip(("low", "high"), conditional_difference(
+            c.counts.wins, c.counts.losses, c.pairs, level)[1:]))) for c in fc.clearance]
     tests = [t for fc in comparisons for t in (*fc.collision_free, *fc.clearance)]
     return comparisons, dict(zip((id(t) for t in tests), holm([t.p for t in tests]))), margin
 
@@ -191,8 +199,9 @@ def _binary_table(fc: FamilyComparisons, adjusted: dict) -> Table:
     return Table(f"Family {fc.family}, primary outcome: completed and collision free, paired on the same instances. "
                  "Both / only first / only second / neither clear; each method's not-clear instances split into "
                  "failed / collided; the difference of the two rates (first − second, percentage points) with the "
-                 "exact conditional 95 % interval McNemar's test inverts (Clopper–Pearson on the discordant pairs, "
-                 "times their share: it excludes 0 exactly when McNemar p < 0.05); McNemar's exact p, raw and "
+                 "exact conditional interval McNemar's test inverts (Clopper–Pearson on the discordant pairs, times "
+                 f"their share), simultaneous over the section's tests (level 1 − α/m = {1 - alpha:.4g}: it excludes 0 "
+                 "exactly when McNemar's raw p < α/m, and then the Holm p is below 0.05); McNemar's exact p, raw and "
                  "Holm-adjusted over every test of this section; the difference this pair's n detects with "
                  f"{POWER * 100:.0f} % power at Holm's first-step level α/m = {alpha:.2g} (exact test) given the "
                  "observed discordant share",
@@ -209,8 +218,9 @@ def _clearance_table(fc: FamilyComparisons, adjusted: dict, margin: float) -> Ta
                  f"primary outcome). Wins / ties / losses of the first at the practical margin of {margin * 1e3:g} "
                  "mm (a smaller difference is a tie); the sign test on wins against losses, raw and Holm-adjusted; "
                  "the effect on the same scale, (wins − losses) / instances in percentage points, with the exact "
-                 "conditional 95 % interval the sign test inverts (it excludes 0 exactly when the sign test's p < "
-                 "0.05, and only on differences at least the margin wide)",
+                 "conditional interval the sign test inverts, simultaneous over the section's tests as in the "
+                 "primary table (it excludes 0 only on differences at least the margin wide, and then the Holm p is "
+                 "below 0.05)",
                  ["pair", "both finished", "left out (a failed run)", "wins / ties / losses", "sign test p",
                   "Holm p", "(wins − losses) / n [pp]"], rows)
 
@@ -366,7 +376,8 @@ def _tests_by_pair(comparisons: list[FamilyComparisons], adjusted: dict) -> dict
 def confirmatory_blocks(view, comparisons: list[FamilyComparisons], adjusted: dict) -> list:
     """For a confirmatory run (its matrix's ``confirms`` names the exploratory matrix): what the design is, and
     each of its verdicts beside the exploratory run's on the same family, outcome and pair, read from the
-    exploratory store beside this one (``results/<confirms>``); empty for an exploratory run."""
+    exploratory store beside this one (``results/<confirms>``, or its committed ``cells.csv`` where the store is
+    not there, at the default margins); empty for an exploratory run."""
     from redbench.errors import RedbenchError
     from redbench.reporting.results_view import ResultsView
 
@@ -385,12 +396,20 @@ def confirmatory_blocks(view, comparisons: list[FamilyComparisons], adjusted: di
     try:
         other = ResultsView(exploratory_dir)
     except RedbenchError as exc:
-        blocks.append(Paragraph(f"The exploratory store is not beside this one ({exc}): no side-by-side table."))
-        return blocks
-    try:
-        theirs_comparisons, theirs_adjusted, _ = compared_families(other.cells, other.run["environment"].get("margins"))
-    finally:
-        other.close()
+        export = exploratory_dir / "cells.csv"  # a clone has the committed export, not the store
+        if not export.is_file():
+            blocks.append(Paragraph(f"The exploratory store is not beside this one ({exc}): no side-by-side table."))
+            return blocks
+        theirs_cells = pd.read_csv(export, dtype={"message": str, "params": str})
+        labels = np.where(theirs_cells.params == "{}", "", " " + theirs_cells.params)
+        theirs_cells["label"] = theirs_cells.method + labels
+        theirs_comparisons, theirs_adjusted, _ = compared_families(theirs_cells)
+    else:
+        try:
+            theirs_comparisons, theirs_adjusted, _ = compared_families(other.cells,
+                                                                       other.run["environment"].get("margins"))
+        finally:
+            other.close()
     theirs = _tests_by_pair(theirs_comparisons, theirs_adjusted)
     rows = []
     for key, (verdict, n, p) in sorted(mine.items()):

@@ -21,8 +21,10 @@ changes its clearance); *none clear*, no method is collision free; *informative*
   binomial is symmetric, so this is twice the smaller tail), and the paired difference of rates
   ``(b − c)/n`` with the **exact conditional interval** that test inverts: the Clopper–Pearson interval
   [θ_L, θ_U] of θ = b/(b + c) (``proportion_ci(method="exact")``) carried to the difference as
-  ``ψ̂ (2θ − 1)``, ψ̂ = (b + c)/n the observed discordant share; it excludes 0 exactly when p < 0.05, and is
-  conditional on ψ̂ (no discordant pair: the interval is [0, 0] and p = 1);
+  ``ψ̂ (2θ − 1)``, ψ̂ = (b + c)/n the observed discordant share; at level 1 − α it excludes 0 exactly when
+  p < α, and it is conditional on ψ̂ (no discordant pair: the interval is [0, 0] and p = 1); the report gives
+  it at the simultaneous level 1 − α/m over its m tests (Bonferroni), so an interval that excludes 0 has a
+  Holm-adjusted p below α;
 * its **power** (``mcnemar_power``): with a discordant share ψ and a difference δ, D ~ Bin(n, ψ)
   discordant pairs of which b ~ Bin(D, (ψ + δ)/2ψ), summed exactly over the exact test's rejection
   region at α; ``detectable_difference`` the smallest δ reaching 80 % (bisection), stated in the report at

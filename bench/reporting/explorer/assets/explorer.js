@@ -558,7 +558,8 @@
     const binary = el("table", { id: "paired-collision-free" });
     binary.append(el("caption", null, "Completed and collision free (primary outcome): instances clear for both, one " +
       "or neither; each method's failed / collided instances; the difference of the two rates with the exact " +
-      "conditional 95 % interval McNemar's test inverts; McNemar's exact test on the discordant instances; the " +
+      "conditional interval McNemar's test inverts, simultaneous over the store's tests (level 1 − 0.05/m); " +
+      "McNemar's exact test on the discordant instances; the " +
       "difference detected with 80 % power at Holm's first-step level"));
     binary.append(el("thead", null, el("tr", null, ["pair", "instances", "both", `only ${ref}`, "only the other",
       "neither", `${ref} failed / collided`, "other failed / collided", "difference [pp]", "McNemar p", "Holm p",
@@ -581,7 +582,8 @@
     const metric = el("table", { id: "paired-clearance" });
     metric.append(el("caption", null, `Min clearance (secondary outcome), ${ref} − the other, where both finished: ` +
       `wins / ties / losses of ${ref} at the ${fmt(D.paired.margin_m * 1e3)} mm margin, the sign test on wins ` +
-      "against losses, the effect (wins − losses) / n with the exact conditional 95 % interval the sign test inverts"));
+      "against losses, the effect (wins − losses) / n with the exact conditional interval the sign test inverts, " +
+      "simultaneous over the store's tests"));
     metric.append(el("thead", null, el("tr", null, ["pair", "both finished", "left out (a failed run)",
       "wins / ties / losses", "sign test p", "Holm p", "(wins − losses) / n [pp]", "verdict"].map((h) => el("th", null, h)))));
     const mBody = el("tbody");
