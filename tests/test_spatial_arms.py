@@ -280,7 +280,7 @@ def test_stepwise_tracks_the_full_pose_exactly_and_stays_clear(scene):
 @pytest.mark.reproduction
 def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
     """The stepwise cells of the spatial matrix, run afresh, equal results/spatial/cells.csv in every
-    non-timing column; the report judges them (three scenes, all hold) and draws three views of each."""
+    non-timing column; the report judges them (three scenes, every clause holds) and draws three views of each."""
     import pandas as pd
 
     from redbench.reporting.report import build_report
@@ -299,7 +299,10 @@ def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
     md, _ = build_report(tmp_path / "out")
     text = md.read_text()
     rows = [line for line in text.splitlines() if line.startswith(("| panda-pose", "| panda-shelf", "| ur5-rail"))]
-    assert len(rows) == 3 and all(row.endswith("| holds |") for row in rows)
+    assert len(rows) == 3
+    for row in rows:  # one verdict per clause: tracks exactly, every link clear (this one scene), same path
+        cells = [c.strip() for c in row.strip("|").split(" | ")]
+        assert cells[2] == "holds" and cells[3].startswith("holds on this one scene") and cells[5] == "holds", row
     for scene in ("panda-pose", "panda-shelf", "ur5-rail-window"):
         assert (tmp_path / "out" / "figures" / f"three_views_{scene}.png").stat().st_size > 10_000
 
