@@ -178,12 +178,18 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_best(args: argparse.Namespace) -> int:
     from redbench.analysis.store_optima import store_optima
+    from redbench.problem.families import family_names
 
     def shown(row: dict) -> None:
         scale, unit = (1e3, "mm") if row["objective"] == "max_min_clearance" else (1.0, "")
         print(f"{row['scene']:<28} {row['objective']:<18} {row['value'] * scale:12.6g} {unit:<3} grid {row['grid']:>5} "
               f"bound {row['bound'] * scale:.3g}  {row['seconds']:.1f} s", flush=True)
 
+    if not (Path(args.dir) / "results.sqlite").is_file():  # as report, explore and export: nothing is created
+        raise RedbenchError(f"no results store at {Path(args.dir) / 'results.sqlite'}; run a matrix into it first")
+    unknown = sorted(set(args.family or ()) - set(family_names()))
+    if unknown:
+        raise RedbenchError(f"--family {unknown[0]!r}: unknown family; known: {', '.join(family_names())}")
     rows = store_optima(args.dir, instances=args.instances, progress=shown, families=tuple(args.family or ()),
                         workers=args.workers)
     for row in rows:
@@ -219,8 +225,13 @@ def _cmd_explore(args: argparse.Namespace) -> int:
 
 
 def _cmd_perf(args: argparse.Namespace) -> int:
+    from redbench.method.registry import discover_methods
     from redbench.perf.timing import BUILT_IN, DEFAULT_SCENES, describe, run_perf
 
+    known, _ = discover_methods()
+    unknown = [m for m in args.methods or () if m not in known]
+    if unknown:
+        raise RedbenchError(f"--methods {unknown[0]!r}: unknown method; known: {', '.join(sorted(known))}")
     scenes = tuple(args.scenes) or DEFAULT_SCENES
     results, per_pair = run_perf(scenes, tuple(args.methods or BUILT_IN), args.rounds, args.json, args.pair_scaling)
     for figures in results:
@@ -262,6 +273,13 @@ def _argument_type(convert, valid, expected: str):
 positive_seconds = _argument_type(float, lambda v: math.isfinite(v) and v > 0, "a positive number of seconds")
 fraction = _argument_type(float, lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0")
 positive_int = _argument_type(int, lambda v: v >= 1, "a positive integer")
+# caps on the counts a user types: far above any use, low enough that a slip of the keyboard cannot hang a run
+MAX_SAMPLES, MAX_ROUNDS, MAX_INSTANCES = 100_000, 10_000, 100_000
+
+
+def bounded_int(low: int, high: int):
+    """An argparse type: an integer in [low, high]."""
+    return _argument_type(int, lambda v: low <= v <= high, f"an integer in [{low}, {high}]")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -274,7 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
     lister.set_defaults(func=_cmd_list)
     check = sub.add_parser("check-robot", help="the robot conformance check (a built-in or a robot plugin)")
     check.add_argument("name", help="robot name (redbench list robots)")
-    check.add_argument("--samples", type=positive_int, default=200, metavar="N",
+    check.add_argument("--samples", type=bounded_int(1, MAX_SAMPLES), default=200, metavar="N",
                        help="random configurations for FK and the manifold round trip (default 200)")
     check.set_defaults(func=_cmd_check_robot)
     show = sub.add_parser("show", help="describe a scene (robot, q0, obstacles, path, d_min)")
@@ -316,7 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
     best = sub.add_parser("best", help="the best achievable trajectory on each 1-D self-motion manifold of a store's "
                                        "scenes (dynamic programming), stored beside its cells for the report")
     best.add_argument("dir", help="results directory")
-    best.add_argument("--instances", type=int, default=0, metavar="N",
+    best.add_argument("--instances", type=bounded_int(0, MAX_INSTANCES), default=0, metavar="N",
                       help="also the first N instances of each scene family in the store (default 0)")
     best.add_argument("--family", action="append", metavar="NAME",
                       help="only these families' instances (repeatable; default: every family in the store)")
@@ -333,7 +351,8 @@ def build_parser() -> argparse.ArgumentParser:
     perf = sub.add_parser("perf", help="time each method's step against its lean floor, in one process")
     perf.add_argument("scenes", nargs="*", help="scene names (default: paper-timing panda-spheres)")
     perf.add_argument("--methods", nargs="+", metavar="NAME", help="methods to time (default: the built-in ones)")
-    perf.add_argument("--rounds", type=positive_int, default=20, help="interleaved timed passes (default 20)")
+    perf.add_argument("--rounds", type=bounded_int(1, MAX_ROUNDS), default=20,
+                      help="interleaved timed passes (default 20)")
     perf.add_argument("--json", metavar="FILE", help="also write every figure as JSON")
     perf.add_argument("--pair-scaling", action="store_true",
                       help="also measure the cost per robot-obstacle pair (Panda with 8 and 32 spheres)")

@@ -102,6 +102,28 @@ def test_no_store_at_all(tmp_path):
         one_line_error(redbench(*args, cwd=tmp_path), "no results store at")
 
 
+def test_best_on_a_folder_without_a_store_creates_nothing(tmp_path):
+    """As export, report and compare: one line, exit 2, and no results.sqlite left behind (it wrote a 53 KB one)."""
+    for folder in (tmp_path / "empty", tmp_path / "missing"):
+        (tmp_path / "empty").mkdir(exist_ok=True)
+        one_line_error(redbench("best", str(folder), cwd=tmp_path), "no results store at", str(folder))
+        assert not (folder / "results.sqlite").exists()
+
+
+@pytest.mark.parametrize("args, fragments", [
+    (["best", "STORE", "--instances", "-1"], ("--instances", "an integer in [0, 100000]", "'-1'")),
+    (["best", "STORE", "--family", "no-such-family"], ("--family 'no-such-family'", "known: iiwa-pose-clutter")),
+    (["perf", "--methods", "bogus"], ("--methods 'bogus'", "known: ", "stepwise")),
+    (["perf", "--rounds", "1000000000"], ("--rounds", "an integer in [1, 10000]")),
+    (["check-robot", "panda", "--samples", "1000000000"], ("--samples", "an integer in [1, 100000]")),
+])
+def test_counts_and_names_a_user_types_are_checked_before_any_work(tmp_path, store_dir, args, fragments):
+    """A negative instance count read as 0, an unknown family ignored, an unknown method timed as an empty table,
+    and counts that would run for days: each is one line naming the option and the valid range or names."""
+    args = [str(store_dir) if a == "STORE" else a for a in args]
+    one_line_error(redbench(*args, cwd=tmp_path), *fragments)
+
+
 def test_report_on_a_run_with_no_cells(tmp_path):
     matrix = tmp_path / "none.toml"
     matrix.write_text('name = "none"\n[filters]\nexclude = ["*"]\n[[groups]]\nscenes = ["paper-s1"]\n'
