@@ -46,6 +46,7 @@ from redbench.reporting.family_stats import (  # noqa: E402
     strata,
     wilson,
 )
+from redbench.running.export import cell_label  # noqa: E402
 from redbench.running.metrics import PRACTICAL_MARGINS  # noqa: E402
 from redbench.running.robustness import DIVERGED_DQ, probe_flags  # noqa: E402
 
@@ -97,7 +98,7 @@ def compare_family(family: str, cells: pd.DataFrame, margin: float) -> FamilyCom
     labels = sorted(outcomes.label.unique())
     reference = "stepwise" if "stepwise" in labels else labels[0]
     others = [label for label in labels if label != reference]
-    binary = [paired_binary(outcomes, reference, other) for other in others]
+    binary = [paired_binary(outcomes, reference, other, alpha=None) for other in others]  # power: compared_families
     clearance = [paired_metric(outcomes, reference, other, "clearance", margin, True, SENSITIVITY_M)
                  for other in others]
     return FamilyComparisons(family, cells, outcomes, strata(outcomes), reference,
@@ -401,8 +402,7 @@ def confirmatory_blocks(view, comparisons: list[FamilyComparisons], adjusted: di
             blocks.append(Paragraph(f"The exploratory store is not beside this one ({exc}): no side-by-side table."))
             return blocks
         theirs_cells = pd.read_csv(export, dtype={"message": str, "params": str})
-        labels = np.where(theirs_cells.params == "{}", "", " " + theirs_cells.params)
-        theirs_cells["label"] = theirs_cells.method + labels
+        theirs_cells["label"] = [cell_label(m, p) for m, p in zip(theirs_cells.method, theirs_cells.params)]
         theirs_comparisons, theirs_adjusted, _ = compared_families(theirs_cells)
     else:
         try:

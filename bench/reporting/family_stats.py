@@ -207,10 +207,11 @@ def detectable_difference(n: int, discordant_share: float, alpha: float = ALPHA,
     return high
 
 
-def paired_binary(outcomes: pd.DataFrame, a: str, b: str, column: str = "clear", alpha: float = ALPHA
+def paired_binary(outcomes: pd.DataFrame, a: str, b: str, column: str = "clear", alpha: float | None = ALPHA
                   ) -> PairedBinary:
     """A against B on the yes/no ``column`` over the instances both methods ran (a failed run is a no, and
-    counted as a failure in the parts), the detectable difference at level ``alpha``."""
+    counted as a failure in the parts), the detectable difference at level ``alpha`` (NaN with None: for a
+    caller that sets the level later, ``family_report.compared_families``)."""
     wide = _wide(outcomes, column)
     both_ran = wide[[a, b]].dropna() if a in wide and b in wide else pd.DataFrame(columns=[a, b])
     x, y = both_ran[a].astype(bool).to_numpy(), both_ran[b].astype(bool).to_numpy()
@@ -219,13 +220,13 @@ def paired_binary(outcomes: pd.DataFrame, a: str, b: str, column: str = "clear",
     difference, low, high = conditional_difference(n10, n01, n)
     share = (n10 + n01) / n if n else 0.0
     parts = {}
-    for name, label in (("a", a), ("b", b)):
-        for part in ("failed", "collided"):
-            values = _wide(outcomes, part)[label].reindex(both_ran.index) if part in outcomes and len(both_ran) \
-                else pd.Series(dtype=bool)
-            parts[f"{name}_{part}"] = int(values.fillna(False).astype(bool).sum())
-    return PairedBinary(a, b, n, n11, n10, n01, n00, mcnemar_exact(n10, n01), difference, low, high,
-                        detectable_difference(n, share, alpha), alpha, **parts)
+    for part in ("failed", "collided"):
+        values = _wide(outcomes, part).reindex(both_ran.index) if len(both_ran) else pd.DataFrame(columns=[a, b])
+        for name, label in (("a", a), ("b", b)):
+            parts[f"{name}_{part}"] = int(values[label].fillna(False).astype(bool).sum())
+    detectable = detectable_difference(n, share, alpha) if alpha is not None else float("nan")
+    return PairedBinary(a, b, n, n11, n10, n01, n00, mcnemar_exact(n10, n01), difference, low, high, detectable,
+                        ALPHA if alpha is None else alpha, **parts)
 
 
 # -------------------------------------------------------------------------------- paired, continuous

@@ -115,8 +115,7 @@ def scene_table(cells: pd.DataFrame, scene: str) -> Table:
                  "stayed on the path, did not stall and did not collide, with every value within its practical margin "
                  "of it (1 mm of clearance; elsewhere the same printed value; none where all tie); rows off the path, "
                  "stalled or with library failures are marked beside their cells and never bold; * per-sample metric "
-                 "(depends "
-                 "on the sampling, compare within this scene only)",
+                 "(depends on the sampling, compare within this scene only)",
                  ["method", "cells"] + [h for _, h, _, _ in columns], rows)
 
 
@@ -124,17 +123,18 @@ def summary_table(cells: pd.DataFrame) -> Table:
     """Per method and parameter set (a row of the scene tables), over the scenes it ran on:
     success rate, collision-free rate and the normalised shifted geometric means."""
     ran = cells[cells.status != "skipped"]
+    ran = ran.assign(_comparable=comparable(ran))
     labels = sorted(ran.label.unique())
     sgm = {}
     for col, _, shift in SUMMARY_METRICS:
         per_label: dict[str, list[float]] = {label: [] for label in labels}
         for _scene, g in ran.groupby("scene"):
-            ok = g[comparable(g)]
+            ok = g[g._comparable]
             if ok.empty:
                 continue
             penalty = FAILURE_PENALTY * float(ok[col].max())
             for label, gl in g.groupby("label"):
-                okl = gl[comparable(gl)]
+                okl = gl[gl._comparable]
                 per_label[label].append(float(okl[col].median()) if not okl.empty else penalty)
         sgm[col] = normalised_sgm({k: v for k, v in per_label.items() if v}, shift)
     rows = []
@@ -142,7 +142,7 @@ def summary_table(cells: pd.DataFrame) -> Table:
         g = ran[ran.label == label]
         ok = g.status == "ok"
         rows.append([label, str(g.scene.nunique()), str(len(g)), f"{100 * ok.mean():.0f}%",
-                     f"{100 * comparable(g).mean():.0f}%", f"{100 * (ok & (g.collisions == 0)).mean():.0f}%"]
+                     f"{100 * g._comparable.mean():.0f}%", f"{100 * (ok & (g.collisions == 0)).mean():.0f}%"]
                     + [fmt(sgm[col].get(label, float("nan"))) for col, _, _ in SUMMARY_METRICS])
     sets = {label: frozenset(ran[ran.label == label].scene) for label in labels}
     every = frozenset(ran.scene)

@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from redbench.errors import RedbenchError
+from redbench.running.export import cell_label
 from redbench.running.metrics import METRIC_COLUMNS, Series
 from redbench.running.store import Store
 
@@ -39,7 +40,7 @@ class ResultsView:
             rec["diagnostics"] = json.loads(r["diagnostics"]) if r["diagnostics"] else {}
             rec["timed_on"] = r["timed_on"]
             rec["param_dict"] = json.loads(r["params"])
-            rec["label"] = r["method"] + ("" if r["params"] == "{}" else " " + r["params"])
+            rec["label"] = cell_label(r["method"], r["params"])
             rec.update({m: r["metrics"].get(m) for m in METRIC_COLUMNS})
             probe = r.get("robustness") or {}  # the perturbation probe (running.robustness)
             rec["knife_edge"], rec["probe_max_dq"] = probe.get("knife_edge"), probe.get("max_dq")

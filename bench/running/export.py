@@ -20,6 +20,12 @@ PROVENANCE_COLUMNS = ("resolved_params", "method_origin", "diagnostics", "timed_
 ROBUSTNESS_COLUMNS = ("knife_edge", "knife_edge_flips", "probe_max_dq")
 
 
+def cell_label(method: str, params: str) -> str:
+    """A row's label in the reports and exports: the method, then its canonical parameters (JSON) unless they
+    are ``{}``."""
+    return method if params == "{}" else f"{method} {params}"
+
+
 def robustness_fields(record: dict | None) -> dict:
     """The export's :data:`ROBUSTNESS_COLUMNS` of a cell's probe record."""
     record = record or {}
@@ -82,7 +88,7 @@ def summary_table(frame: pd.DataFrame) -> str:
         lines.append(f"  {'method':<34} {'status':<8} {'max err mm':>11} {'min clear mm':>13} {'vel fluct':>10} "
                      f"{'median step us':>15}")
         for (method, params), cells in group.groupby(["method", "params"], sort=True):
-            label = method + ("" if params == "{}" else " " + params)
+            label = cell_label(method, params)
             ok = cells[cells.status == "ok"]
             if ok.empty:
                 lines.append(f"  {label[:34]:<34} {cells.status.iloc[0]:<8} {cells.message.iloc[0][:70]}")
