@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from redbench.errors import RedbenchError
+from redbench.outputs import writing
 
 
 def _cmd_scenes(args: argparse.Namespace) -> int:
@@ -26,6 +27,27 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
             print(f"{name:<20} (broken: {exc})")
             continue
         print(f"{name:<20} {scene.robot:<20} {scene.description}")
+    return 1 if broken else 0
+
+
+def _list_files(what: str) -> int:
+    """Every family or matrix file with its description (a matrix with its cell count, counted from each family's
+    declared n, nothing drawn); a broken file is named with its error and the rest listed (exit 1 if any)."""
+    from redbench.problem.families import family_names, load_family, resolve_family_path
+    from redbench.running.matrix import load_matrix, matrix_names
+
+    broken = 0
+    for name in family_names() if what == "families" else matrix_names():
+        try:
+            if what == "families":
+                line = load_family(resolve_family_path(name)).description
+            else:
+                matrix = load_matrix(name, draw_instances=False)
+                line = f"{len(matrix.cells):>5} cells  {matrix.description}"
+        except RedbenchError as exc:
+            broken += 1
+            line = f"(broken: {exc})"
+        print(f"{name:<{22 if what == 'families' else 12}} {line}")
     return 1 if broken else 0
 
 
@@ -63,25 +85,17 @@ def _cmd_list(args: argparse.Namespace) -> int:
     if args.what == "scenes":
         return _cmd_scenes(args)
     if args.what == "robots":
-        from redbench.robots.registry import ROBOT_NAMES, plugin_robots
+        from redbench.robots.registry import ROBOT_NAMES, plugin_robots, refused_plugin_robots
 
         plugins = plugin_robots()
+        for name, value in sorted(refused_plugin_robots().items()):
+            print(f"{name:<22} refused: robot plugin ({value}) takes the name of a built-in robot; rename its "
+                  "entry point")
         for name in sorted({*ROBOT_NAMES, *plugins}):
             print(f"{name:<22} {'built-in' if name in ROBOT_NAMES else f'robot plugin ({plugins[name]})'}")
         return 0
-    if args.what == "families":
-        from redbench.problem.families import family_names, load_family, resolve_family_path
-
-        for name in family_names():
-            print(f"{name:<22} {load_family(resolve_family_path(name)).description}")
-        return 0
-    if args.what == "matrices":
-        from redbench.running.matrix import load_matrix, matrix_names
-
-        for name in matrix_names():
-            matrix = load_matrix(name)
-            print(f"{name:<12} {len(matrix.cells):>5} cells  {matrix.description}")
-        return 0
+    if args.what in ("families", "matrices"):
+        return _list_files(args.what)
     from redbench.method.registry import REFUSED, method_sources
 
     sources, unavailable = method_sources(args.plugin or ())
@@ -171,7 +185,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from redbench.reporting.report import build_report
 
-    md, html = build_report(args.dir)
+    with writing("the report in", args.dir, "the store and any earlier report.md and report.html are unchanged"):
+        md, html = build_report(args.dir)
     print(f"wrote {md} and {html}")
     return 0
 
@@ -179,6 +194,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_best(args: argparse.Namespace) -> int:
     from redbench.analysis.store_optima import store_optima
     from redbench.problem.families import family_names
+    from redbench.running.lifetime import Terminated, sigterm_as_interrupt
+    from redbench.running.runner import check_workers
 
     def shown(row: dict) -> None:
         scale, unit = (1e3, "mm") if row["objective"] == "max_min_clearance" else (1.0, "")
@@ -190,8 +207,17 @@ def _cmd_best(args: argparse.Namespace) -> int:
     unknown = sorted(set(args.family or ()) - set(family_names()))
     if unknown:
         raise RedbenchError(f"--family {unknown[0]!r}: unknown family; known: {', '.join(family_names())}")
-    rows = store_optima(args.dir, instances=args.instances, progress=shown, families=tuple(args.family or ()),
-                        workers=args.workers)
+    stored = []
+    try:
+        with sigterm_as_interrupt():
+            rows = store_optima(args.dir, instances=args.instances, progress=lambda row: (stored.append(row),
+                                                                                          shown(row)),
+                                families=tuple(args.family or ()), workers=check_workers(args.workers))
+    except KeyboardInterrupt as exc:
+        print(f"redbench: interrupted: the {len(stored)} optima finished are stored in "
+              f"{Path(args.dir) / 'results.sqlite'}; run `redbench best {args.dir}` again for the rest",
+              file=sys.stderr)
+        return 143 if isinstance(exc, Terminated) else 130
     for row in rows:
         if "reason" in row:
             print(f"{row['scene']:<28} not available: {row['reason']}")
@@ -217,7 +243,9 @@ def _cmd_check_robot(args: argparse.Namespace) -> int:
 def _cmd_explore(args: argparse.Namespace) -> int:
     from redbench.reporting.explorer.site import build_site
 
-    index, built = build_site(args.dir, args.out, baseline=args.baseline, threshold=args.threshold)
+    with writing("the explorer site", args.out or Path(args.dir) / "explore",
+                 "the store and any earlier site are unchanged (the site is built aside, then moved in)"):
+        index, built = build_site(args.dir, args.out, baseline=args.baseline, threshold=args.threshold)
     compared = "" if built["regressions"] is None else f", {built['regressions']} regression(s) against {args.baseline}"
     print(f"wrote {index}: {built['cells']} cells, {built['series']} with series, {built['bytes'] / 1e6:.1f} MB"
           f"{compared}")

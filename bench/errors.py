@@ -77,3 +77,9 @@ class MethodFailure(RedbenchError):
 class RobotFileError(InputFileError):
     """A robot data file (its joint limits, ``robots/limits/``) that cannot be read, or a key in it that is
     missing or malformed."""
+
+
+class OutputError(RedbenchError):
+    """An output (a report, a site, an export, a store) that cannot be written: the disk is full, the folder
+    read-only, or no permission."""
+

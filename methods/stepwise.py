@@ -25,6 +25,7 @@ from redbench import (
     Method,
     MethodFailure,
     Param,
+    Requirements,
     criterion_gradient,
     self_motion_bounds,
     self_motion_coordinate,
@@ -87,6 +88,7 @@ class StepwiseSelfMotion(Method):
         Param("manifold", str, "auto", "", "analytic, numeric, or auto (analytic where the robot has one)",
               choices=("auto", "analytic", "numeric")),
     )
+    requires = Requirements(self_motion=True)
 
     def reset(self, problem, q0: np.ndarray) -> None:
         self.problem = problem

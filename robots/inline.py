@@ -6,7 +6,9 @@ Collision geometry: every collision mesh of the model becomes one capsule fitted
 plus ``capsule_margin``, 2 mm unless the scene says); a primitive shape (box, sphere, cylinder, capsule) is kept
 as the model gives it. Joints named in ``locked`` are fixed at their values (``pinocchio.buildReducedModel``).
 The robot has no analytic manifold: the stepwise method uses its numeric one on the scene's self-motion joints.
-Its velocity limits are the model's; no published limits are known for it.
+Its published limits are the model file's velocity limits (a URDF's ``<limit velocity>``; MJCF gives none), so
+the executability ratios have a velocity limit to compare with; acceleration and jerk limits need a scene's
+``[limits]``.
 """
 
 from __future__ import annotations
@@ -14,10 +16,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 
 from redbench.robots.base import Robot
 from redbench.robots.capsule_fit import capsules_from_meshes
+from redbench.robots.limits import JointLimits
 
 DEFAULT_CAPSULE_MARGIN_M = 0.002
 
@@ -119,17 +123,46 @@ def checked_inline(source: RobotSource) -> Robot:
         raise RobotSourceError("task_frame", f"unknown frame {source.task_frame!r}; frames: {', '.join(frames)}")
     free = list(robot.joint_names)
     for space in source.task_spaces:
-        wanted = robot.nq - {"xy": 2, "xyz": 3, "pose": 6}[space]
+        # degrees of freedom are velocities: a continuous joint has nq = 2 (cos, sin) but nv = 1
+        wanted = robot.model.nv - {"xy": 2, "xyz": 3, "pose": 6}[space]
         joints = source.self_motion.get(space)
+        if wanted < 0:
+            raise RobotSourceError("task_spaces", f"a {space} task needs {robot.model.nv - wanted} joints; the "
+                                                  f"robot has {robot.model.nv} ({', '.join(free)})")
         if wanted > 0 and joints is None:
             raise RobotSourceError(f"self_motion.{space}", f"missing: {wanted} of the joints {', '.join(free)}")
+        if joints is None:
+            robot.self_motion_joints[space] = ()  # no spare joint: no self-motion (methods that need one skip)
         for name in joints or ():
             if name not in free:
                 raise RobotSourceError(f"self_motion.{space}", f"unknown joint {name!r}; joints: {', '.join(free)}")
         if joints is not None and len(joints) != wanted:
             raise RobotSourceError(f"self_motion.{space}", f"{len(joints)} joints given; a {space} task leaves "
-                                                           f"{wanted} of the robot's {robot.nq} free")
+                                                           f"{wanted} of the robot's {robot.model.nv} free")
+    _check_velocity_limits(robot, "urdf" if source.urdf else "mjcf" if source.mjcf else "erd")
     return robot
+
+
+def _check_velocity_limits(robot: Robot, key: str) -> None:
+    """Every joint's velocity limit in the model file finite-or-absent and > 0 (a limit of 0 would hold the joint
+    still; MJCF gives none: Pinocchio reads +inf)."""
+    for name, v in zip(robot.joint_names, np.asarray(robot.model.velocityLimit, float)):
+        if not v > 0:
+            raise RobotSourceError(key, f"joint {name!r} has a velocity limit of {v:g} in the model file; a joint "
+                                        f"that moves needs a limit > 0 (or fix it with locked = {{ {name} = VALUE }})")
+
+
+def model_velocity_limits(robot: Robot) -> JointLimits:
+    """The robot's published limits as its model file gives them: the velocity limits where every joint has one
+    (finite, > 0; an URDF's ``<limit velocity>``), else none; no acceleration or jerk limits (no file says)."""
+    velocity = np.asarray(robot.model.velocityLimit, float)
+    if velocity.size and np.all(np.isfinite(velocity)):
+        return JointLimits(robot.name, velocity=velocity.copy(),
+                           source="a robot named inline: the model file's velocity limits; no acceleration or "
+                                  "jerk limits known",
+                           sources={"velocity": f"the model file's velocity limits ({robot.urdf_path})"})
+    return JointLimits(robot.name, source="a robot named inline: its model file gives no velocity limit for every "
+                                          "joint; no limits known")
 
 
 _BUILT: dict[tuple, Robot] = {}
@@ -137,15 +170,14 @@ _BUILT: dict[tuple, Robot] = {}
 
 def inline_robot(source: RobotSource) -> Robot:
     """:func:`checked_inline`, built once per process per source and file content (a private copy each call,
-    as ``load_robot`` gives), with no published limits (the model's own velocity limits hold)."""
+    as ``load_robot`` gives), with the model file's velocity limits as its published ones
+    (:func:`model_velocity_limits`)."""
     import hashlib
-
-    from redbench.robots.limits import JointLimits
 
     files = [p for p in (source.urdf, source.mjcf) if p is not None]
     key = (repr(source), *(hashlib.sha256(Path(p).read_bytes()).hexdigest() for p in files if Path(p).is_file()))
     if key not in _BUILT:
         robot = checked_inline(source)
-        robot.limits = JointLimits(source.name, source="a robot named inline: no published limits known")
+        robot.limits = model_velocity_limits(robot)
         _BUILT[key] = robot
     return _BUILT[key].private_copy()

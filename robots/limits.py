@@ -18,6 +18,19 @@ from redbench.errors import RobotFileError
 LIMITS_DIR = Path(__file__).resolve().parent / "limits"
 KINDS = ("velocity", "acceleration", "jerk")  # derivative order 1, 2, 3
 UNITS = {"velocity": "/s", "acceleration": "/s²", "jerk": "/s³"}
+# Physical sanity bounds on any maximum a file gives (rad or m per s, s², s³): outside them a limit is a typo
+# (a speed limit of 1e-300 rad/s makes every executability ratio astronomical; 1e9 rad/s is no limit).
+# Published arm limits lie well inside (Panda: 2.2-2.6 rad/s, 10-20 rad/s², 5000-7500 rad/s³).
+LIMIT_RANGES = {"velocity": (1e-3, 1e3), "acceleration": (1e-3, 1e5), "jerk": (1e-3, 1e7)}
+
+
+def limit_problem(kind: str, value: float) -> str | None:
+    """Why ``value`` is not a plausible ``kind`` maximum (SI), or None if it is."""
+    low, high = LIMIT_RANGES[kind]
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value) or \
+            not low <= value <= high:
+        return f"must be a number in [{low:g}, {high:g}] (rad or m){UNITS[kind]}, got {value!r}"
+    return None
 
 
 @dataclass(frozen=True)
@@ -39,12 +52,13 @@ class JointLimits:
         return getattr(self, kind)
 
 
-def _positive_vector(path: Path, key: str, value, n: int) -> np.ndarray:
+def _positive_vector(path: Path, key: str, kind: str, value, n: int) -> np.ndarray:
     if not isinstance(value, list) or len(value) != n:
         raise RobotFileError(path, key, f"expected a list of {n} numbers (one per joint), got {value!r}")
     for i, v in enumerate(value):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-            raise RobotFileError(path, f"{key}[{i}]", f"must be a finite number > 0, got {v!r}")
+        problem = limit_problem(kind, v)
+        if problem:
+            raise RobotFileError(path, f"{key}[{i}]", problem)
     return np.array(value, float)
 
 
@@ -73,7 +87,7 @@ def read_limits(path: Path, nq: int, robot: str) -> JointLimits:
             raise RobotFileError(path, f"{kind}.max", "missing")
         if not isinstance(table.get("source"), str) or not table["source"].strip():
             raise RobotFileError(path, f"{kind}.source", "missing: say where the limit comes from")
-        values[kind] = _positive_vector(path, f"{kind}.max", table["max"], nq)
+        values[kind] = _positive_vector(path, f"{kind}.max", kind, table["max"], nq)
         sources[kind] = table["source"]
     lower = upper = None
     if "position" in raw:

@@ -45,6 +45,11 @@ def plugin_robots() -> dict[str, str]:
     return {ep.name: ep.value for ep in entry_points(group=GROUP) if ep.name not in _BUILDERS}
 
 
+def refused_plugin_robots() -> dict[str, str]:
+    """Robot plugins refused because their name is a built-in's: name → entry point value."""
+    return {ep.name: ep.value for ep in entry_points(group=GROUP) if ep.name in _BUILDERS}
+
+
 def robot_names() -> tuple[str, ...]:
     """Every robot name a scene may give: the built-ins and the installed plugins."""
     return tuple(sorted({*_BUILDERS, *plugin_robots()}))
@@ -70,11 +75,69 @@ def plugin_origin(name: str) -> str:
     return f"{label} (entry point {ep.value}) sha256:{digest.hexdigest()[:16]}"
 
 
-def _plugin_builder(name: str) -> Callable[[], Robot]:
-    for ep in entry_points(group=GROUP):
-        if ep.name == name:
-            return ep.load()
-    raise UnknownNameError("robot", name, robot_names())
+def _package_dir(name: str) -> Path:
+    import importlib.util
+
+    return Path(importlib.util.find_spec(name).origin).resolve().parent
+
+
+def _entry_point_label(ep) -> str:
+    dist = getattr(ep, "dist", None)
+    where = f"distribution {dist.metadata['Name']} {dist.version}" if dist is not None else "no distribution"
+    return f"robot plugin {ep.name!r} (entry point {ep.value}, {where})"
+
+
+def _author_frame(exc: BaseException) -> str:
+    """`` at FILE:LINE``: the innermost frame of the exception outside redbench and the standard library's
+    importlib (the author's line), or an empty string."""
+    import traceback
+
+    suite = [str(_package_dir(p)) for p in ("redbench", "redbench.robots", "redbench.methods")]
+    frames = [f for f in traceback.extract_tb(exc.__traceback__)
+              if "importlib" not in f.filename and not any(f.filename.startswith(d) for d in suite)]
+    if isinstance(exc, SyntaxError) and exc.filename:
+        return f" at {exc.filename}:{exc.lineno}"
+    return f" at {frames[-1].filename}:{frames[-1].lineno}" if frames else ""
+
+
+def _plugin_robot(name: str) -> Robot:
+    """The robot a plugin's entry point builds; a load or build error raises :class:`RedbenchError` naming the
+    entry point, its distribution, the exception and the author's line (never a traceback)."""
+    ep = next((ep for ep in entry_points(group=GROUP) if ep.name == name), None)
+    if ep is None:
+        raise UnknownNameError("robot", name, robot_names())
+    try:
+        builder = ep.load()
+    except Exception as exc:  # ImportError, SyntaxError, AttributeError, or anything its module raises
+        raise RedbenchError(f"{_entry_point_label(ep)}: cannot be loaded: {type(exc).__name__}: {exc}"
+                            f"{_author_frame(exc)}") from None
+    if not callable(builder):
+        raise RedbenchError(f"{_entry_point_label(ep)}: names a {type(builder).__name__}, not a callable that "
+                            "returns a redbench.robots.Robot")
+    try:
+        return builder()
+    except RedbenchError as exc:
+        raise RedbenchError(f"{_entry_point_label(ep)}: {exc}") from None
+    except Exception as exc:
+        raise RedbenchError(f"{_entry_point_label(ep)}: its builder raised {type(exc).__name__}: {exc}"
+                            f"{_author_frame(exc)}") from None
+
+
+def _check_declared(robot: Robot, label: str) -> None:
+    """A plugin robot's task frame, task spaces and self-motion joints exist in its model (else the first cell
+    would crash on them); raises :class:`RedbenchError` naming the plugin, the bad name and the valid ones."""
+    model = robot.model
+    if not model.existFrame(robot.task_frame):
+        frames = ", ".join(f.name for f in model.frames if f.name != "universe")
+        raise RedbenchError(f"{label}: task frame {robot.task_frame!r} is not a frame of its model; frames: {frames}")
+    joints = list(robot.joint_names)
+    for space, names in robot.self_motion_joints.items():
+        if space not in ("xy", "xyz", "pose"):
+            raise RedbenchError(f"{label}: self-motion joints for unknown task space {space!r}; valid: xy, xyz, pose")
+        for joint in names:
+            if joint not in joints:
+                raise RedbenchError(f"{label}: self-motion joint {joint!r} ({space}) is not a joint of its model; "
+                                    f"joints: {', '.join(joints)}")
 
 
 @cache
@@ -83,12 +146,13 @@ def _cached(name: str) -> Robot:
         robot = _BUILDERS[name]()
         robot.limits = robot_limits(name, robot.nq)
         return robot
-    robot = _plugin_builder(name)()
+    robot = _plugin_robot(name)
     if isinstance(robot, Robot):
         robot.origin = plugin_origin(name)
     if not isinstance(robot, Robot):
         raise RedbenchError(f"robot plugin {name!r} ({plugin_robots()[name]}) returned a {type(robot).__name__}, "
                             "not a redbench.robots.Robot")
+    _check_declared(robot, _entry_point_label(next(ep for ep in entry_points(group=GROUP) if ep.name == name)))
     if robot.limits is None:
         robot.limits = JointLimits(name, source=f"robot plugin {plugin_robots()[name]}: no published limits given")
     return robot

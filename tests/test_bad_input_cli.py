@@ -93,7 +93,8 @@ def test_a_read_only_store_can_be_exported_and_reported(tmp_path, store_dir):
 @pytest.mark.parametrize("target", ["dir", "missing/dir/x.csv"])
 def test_export_to_a_directory_or_missing_folder(tmp_path, store_dir, target):
     (tmp_path / "dir").mkdir()
-    one_line_error(redbench("export", str(store_dir), "--csv", str(tmp_path / target)), "cannot use")
+    one_line_error(redbench("export", str(store_dir), "--csv", str(tmp_path / target)), "cannot write the export",
+                   str(tmp_path / target), "the store is unchanged")
 
 
 def test_no_store_at_all(tmp_path):
@@ -322,3 +323,73 @@ def test_a_runs_output_into_a_log_is_quiet(tmp_path):
     assert "Warning" not in proc.stderr
     updates = proc.stderr.replace("\r", "\n").count("cell/s")
     assert 1 <= updates <= 3, proc.stderr  # 6 cells: one line per cell would be 6 or more
+
+
+def test_list_matrices_counts_family_cells_without_drawing_an_instance(monkeypatch, capsys):
+    """Listing five matrices drew thousands of family instances (221 s on an empty cache): now a family's cells
+    are counted from its declared n. Any draw fails this test; the confirmatory matrix's count is its declared
+    200 instances (5000-5199) x 3 families x 3 methods."""
+    from redbench.cli import main
+    from redbench.problem import families
+
+    def no_draw(*args, **kwargs):
+        raise AssertionError("a listing drew a family instance")
+
+    monkeypatch.setattr(families, "instance", no_draw)
+    monkeypatch.setattr(families, "instance_scene", no_draw)
+    assert main(["list", "matrices"]) == 0
+    lines = {line.split()[0]: line for line in capsys.readouterr().out.splitlines()}
+    assert lines["confirmatory"].split()[1] == str(200 * 3 * 3)
+
+
+def test_list_families_names_a_broken_file_and_lists_the_rest(tmp_path, monkeypatch, capsys):
+    folder = tmp_path / "families"
+    shutil.copytree(ROOT / "robots" / "families", folder)
+    (folder / "aa-broken.toml").write_text('name = "aa-broken"\nsed = 1\n')
+    from redbench.cli import main
+    from redbench.problem import families
+
+    monkeypatch.setattr(families, "families_dir", lambda: folder)
+    assert main(["list", "families"]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("aa-broken") and "(broken:" in out[0] and "key 'sed'" in out[0]
+    assert "did you mean 'seed'?" in out[0]
+    assert len(out) == 1 + len(list((ROOT / "robots" / "families").glob("*.toml")))
+
+
+def test_a_full_disk_names_the_path_and_what_was_kept(tmp_path, store_dir, monkeypatch):
+    """ENOSPC (mocked) while exporting: one line naming the file, no partial file; a store SQLite cannot write
+    (SQLITE_FULL) is named as unwritable, not as "not a usable store" to be moved away."""
+    import pandas as pd
+
+    from redbench.cli import main
+    from redbench.errors import OutputError
+
+    def full(self, path, *args, **kwargs):
+        Path(path).write_text("half")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", full)
+    target = tmp_path / "cells.csv"
+    assert main(["export", str(store_dir), "--csv", str(target)]) == 2
+    assert not target.exists() and not list(tmp_path.glob(".*partial"))
+    monkeypatch.undo()
+
+    class FullConnection:
+        def __init__(self, real):
+            self.real = real
+
+        def execute(self, sql, *args):
+            if sql.startswith("PRAGMA journal_mode"):
+                exc = sqlite3.OperationalError("database or disk is full")
+                exc.sqlite_errorname = "SQLITE_FULL"
+                raise exc
+            return self.real.execute(sql, *args)
+
+    real_connect = sqlite3.connect
+    monkeypatch.setattr(sqlite3, "connect", lambda *a, **k: FullConnection(real_connect(*a, **k)))
+    with pytest.raises(OutputError, match=r"cannot open the store .*results.sqlite for writing: database or disk "
+                                          r"is full .*every cell in it kept"):
+        Store(store_dir)
+    monkeypatch.undo()
+    assert len(Store(store_dir, readonly=True).cells()) == 1

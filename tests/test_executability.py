@@ -64,9 +64,9 @@ def test_published_limits_are_robot_data_beside_the_urdf():
 
 
 @pytest.mark.parametrize("text, key, fragment", [
-    ('[velocity]\nmax = [1.0, 0.0, 1.0]\nsource = "x"\n', "velocity.max[1]", "must be a finite number > 0"),
-    ('[velocity]\nmax = [1.0, -2.0, 1.0]\nsource = "x"\n', "velocity.max[1]", "must be a finite number > 0"),
-    ('[velocity]\nmax = [1.0, nan, 1.0]\nsource = "x"\n', "velocity.max[1]", "must be a finite number > 0"),
+    ('[velocity]\nmax = [1.0, 0.0, 1.0]\nsource = "x"\n', "velocity.max[1]", "must be a number in [0.001, 1000]"),
+    ('[velocity]\nmax = [1.0, -2.0, 1.0]\nsource = "x"\n', "velocity.max[1]", "must be a number in [0.001, 1000]"),
+    ('[velocity]\nmax = [1.0, nan, 1.0]\nsource = "x"\n', "velocity.max[1]", "must be a number in [0.001, 1000]"),
     ('[velocity]\nmax = [1.0, 1.0]\nsource = "x"\n', "velocity.max", "expected a list of 3 numbers"),
     ('[velocity]\nsource = "x"\n', "velocity.max", "missing"),
     ('[velocity]\nmax = [1.0, 1.0, 1.0]\n', "velocity.source", "say where the limit comes from"),
@@ -93,7 +93,7 @@ def test_a_scene_may_tighten_the_limits_but_not_loosen_them(tmp_path):
     np.testing.assert_allclose(problem.limits.acceleration, [4.0, 4.0, 4.0])
     for limits, fragment in (("velocity = [1.0, 20.0, 1.0]", "may only tighten"),
                              ("velocity = [1.0, 1.0]", "has 3 joints, 2 limits given"),
-                             ("velocity = [1.0, 0.0, 1.0]", "every limit must be > 0"),
+                             ("velocity = [1.0, 0.0, 1.0]", "must be a number in [0.001, 1000]"),
                              ("speed = [1.0, 1.0, 1.0]", "unknown key")):
         with pytest.raises(SceneFileError) as err:
             load_problem(_scene(tmp_path, limits))

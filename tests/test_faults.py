@@ -224,3 +224,41 @@ def test_strict_counts_a_timeout_as_not_ok(tmp_path):
     matrix = fault_matrix(tmp_path, ["hangs", "gpm"])
     proc = redbench("run", str(matrix), "--out", str(tmp_path / "t"), "--timeout", "1", "--strict")
     assert proc.returncode == 1 and "1 of the matrix's 2 stored cells are not ok (1 timeout) (--strict)" in proc.stderr
+
+
+def _wait_for_line(proc, fragment: str, timeout: float = 120) -> None:
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        line = proc.stdout.readline()
+        if fragment in line:
+            return
+        if not line and proc.poll() is not None:
+            break
+    raise AssertionError(f"no line with {fragment!r} in time")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL, signal.SIGINT])
+def test_a_signal_to_best_with_workers_leaves_no_worker_behind(tmp_path, sig):
+    """`best --workers 2` on 40 family instances (cache off): once the first optimum is printed, the signal;
+    its pool's workers are gone within 5 s (SIGKILL: the kernel's parent-death signal), SIGTERM and Ctrl-C
+    say "interrupted" and exit 143 and 130, and every optimum printed before is stored."""
+    from tests.synthetic import write_store
+
+    store = write_store(tmp_path / "store", [(f"planar3r-near-path#{i}", "gpm", {}, None, "failed")
+                                             for i in range(40)])
+    proc = subprocess.Popen([sys.executable, "-m", "redbench.cli", "best", str(store), "--instances", "40",
+                             "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "REDBENCH_CACHE_DIR": ""})
+    _wait_for_line(proc, "planar3r-near-path#")
+    workers = [p for p in _children(proc.pid) if "resource_tracker" not in " ".join(p.cmdline())]
+    assert len(workers) == 2, workers
+    os.kill(proc.pid, sig)
+    _, err = proc.communicate(timeout=60)
+    gone, alive = psutil.wait_procs(workers, timeout=5)
+    assert not alive, f"workers left behind: {alive}"
+    if sig != signal.SIGKILL:
+        assert proc.returncode == (143 if sig == signal.SIGTERM else 130), err
+        assert "interrupted: the" in err and "optima finished are stored" in err and "Traceback" not in err
+    with sqlite3.connect(store / "results.sqlite") as conn:
+        assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        assert conn.execute("SELECT COUNT(*) FROM optima").fetchone()[0] >= 1

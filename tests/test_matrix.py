@@ -98,7 +98,7 @@ def test_shipped_matrices_expand():
     ('[margins]\nclearance = 0.001\n[[groups]]\nscenes = ["paper-s1"]\nmethods = ["gpm"]\n', "margins.clearance",
      "unknown key; valid keys: min_clearance_m"),
     ('[margins]\nmin_clearance_m = -0.001\n[[groups]]\nscenes = ["paper-s1"]\nmethods = ["gpm"]\n',
-     "margins.min_clearance_m", "must be >= 0"),
+     "margins.min_clearance_m", "expected a number in [0, 0.1] (m)"),
     ('[margins]\nmin_clearance_m = "1 mm"\n[[groups]]\nscenes = ["paper-s1"]\nmethods = ["gpm"]\n',
      "margins.min_clearance_m", "expected a number"),
 ])

@@ -12,20 +12,23 @@ import numpy as np
 from redbench.analysis.best_achievable import OBJECTIVES, NotAvailable, best_achievable
 
 
-def _scene_paths(run: dict | None, names: set[str]) -> dict[str, str]:
+def _scene_paths(run: dict | None, names: set[str]) -> tuple[dict[str, str], str]:
     """Scene name → the file the run's matrix took it from, for scenes given by path (a store keeps the
-    names); {} where the matrix file is gone or no longer loads (the names are then looked up as built-ins)."""
+    names), and why none could be found ('' if the matrix loads): the matrix file is gone or no longer loads (a
+    scene file moved); the names are then looked up as built-ins."""
     from redbench.errors import RedbenchError
     from redbench.running.matrix import load_matrix
 
     path = (run or {}).get("matrix_path")
-    if not names or not path or not Path(path).is_file():
-        return {}
+    if not names or not path:
+        return {}, ""
+    if not Path(path).is_file():
+        return {}, f"the run's matrix file {path} is gone"
     try:
-        matrix = load_matrix(path)
-    except RedbenchError:
-        return {}
-    return {c.scene: c.scene_path for c in matrix.cells if c.scene in names}
+        matrix = load_matrix(path, draw_instances=False)
+    except RedbenchError as exc:
+        return {}, f"the run's matrix no longer loads: {exc}"
+    return {c.scene: c.scene_path for c in matrix.cells if c.scene in names}, ""
 
 
 def _optima_of(scene: str, source: str) -> list[dict]:
@@ -67,6 +70,8 @@ def store_optima(directory, instances: int = 0, progress=None, families: tuple[s
     from concurrent.futures import ProcessPoolExecutor
 
     from redbench.problem.instance_names import family_of, split_instance_name
+    from redbench.problem.scene import scene_names
+    from redbench.running.lifetime import pool_worker_start
     from redbench.running.store import Store
 
     store = Store(directory)
@@ -76,21 +81,30 @@ def store_optima(directory, instances: int = 0, progress=None, families: tuple[s
         scenes = sorted({c["scene"] for c in cells})
         chosen = [s for s in scenes if family_of(s) == s or (split_instance_name(s)[1] < instances
                                                               and (not families or family_of(s) in families))]
-        paths = _scene_paths(latest, {s for s in chosen if family_of(s) == s})
-        jobs = [(scene, paths.get(scene, scene)) for scene in chosen]
+        paths, lost = _scene_paths(latest, {s for s in chosen if family_of(s) == s})
+        known = set(scene_names())
+        out = [{"scene": scene, "objective": "–", "reason": f"cannot load the scene: {lost}"}
+               for scene in chosen if lost and scene not in paths and family_of(scene) == scene and scene not in known]
+        jobs = [(scene, paths.get(scene, scene)) for scene in chosen if scene not in {r["scene"] for r in out}]
         if workers > 1 and len(jobs) > 1:
             # spawned, not forked: a worker inherits no open store or library threads
-            pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+            # each worker dies with this process (a SIGKILL of it leaves none behind)
+            pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                       initializer=pool_worker_start)
             results = pool.map(_optima_of, *zip(*jobs))
         else:
             pool, results = None, (_optima_of(*job) for job in jobs)
-        out = []
         try:
             for rows in results:
                 for row in rows:
                     out.append(_stored(store, row))
                     if progress and "value" in out[-1]:
                         progress(out[-1])
+        except BaseException:  # Ctrl-C, SIGTERM (lifetime.Terminated) or an error: stop the workers, not wait
+            if pool is not None:
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    process.kill()
+            raise
         finally:
             if pool is not None:
                 pool.shutdown(cancel_futures=True)

@@ -89,9 +89,12 @@ class Requirements:
         task_spaces: the task spaces it can track (``"xy"``, ``"xyz"``, ``"pose"``); None: all.
         dependencies: importable module names (optional dependencies such as ``"pink"``).
         install_hint: how to get them, appended to the reason a missing one gives.
+        self_motion: needs a self-motion variable for the task (a spare joint, or an analytic manifold): a robot
+            whose task leaves no joint free has none.
     """
 
     analytic_manifold: bool = False
+    self_motion: bool = False
     task_spaces: tuple[str, ...] | None = None
     dependencies: tuple[str, ...] = ()
     install_hint: str = ""
@@ -140,6 +143,10 @@ class Method(ABC):
             return f"needs task space {' or '.join(req.task_spaces)}, scene has {problem.task_space}"
         if req.analytic_manifold and problem.robot.manifold(problem.task_space) is None:
             return f"needs an analytic self-motion manifold; robot {problem.robot.name!r} has none"
+        if req.self_motion and problem.robot.manifold(problem.task_space) is None and \
+                not problem.robot.self_motion_joints.get(problem.task_space):
+            return (f"needs a self-motion variable; robot {problem.robot.name!r} has no spare joint for the "
+                    f"{problem.task_space} task")
         for dep in req.dependencies:
             if importlib.util.find_spec(dep) is None:
                 return f"needs the optional dependency {dep!r}" + (f" ({req.install_hint})" if req.install_hint else "")

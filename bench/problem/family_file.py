@@ -13,6 +13,7 @@ Pydantic rather than the scene files' hand-written reader: a family is nested di
 
 from __future__ import annotations
 
+import difflib
 import tomllib
 from pathlib import Path
 from typing import Annotated, Literal
@@ -241,9 +242,14 @@ def read_family(path: Path) -> tuple[FamilyFile, bytes]:
     try:
         return FamilyFile.model_validate(raw), content
     except ValidationError as exc:
-        error = exc.errors()[0]
+        errors = exc.errors()
+        # a misspelt key also makes the right one missing: name the unknown key, not the missing one
+        error = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
         key = ".".join(str(part) for part in error["loc"] if not str(part).startswith(("function-", "list[")))
         message = error["msg"].removeprefix("Value error, ")
         if error["type"] == "extra_forbidden":
-            message = f"unknown key; valid keys: {', '.join(_keys_at(error['loc'][:-1]))}"
+            valid = _keys_at(error["loc"][:-1])
+            close = difflib.get_close_matches(str(error["loc"][-1]), valid, n=1)
+            message = (f"unknown key{f' (did you mean {close[0]!r}?)' if close else ''}; valid keys: "
+                       f"{', '.join(valid)}")
         raise FamilyFileError(path, key or None, message) from None

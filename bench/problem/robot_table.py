@@ -40,6 +40,8 @@ def read_robot_table(reader: TableReader, scene_path: Path) -> RobotSource:
     if kind in ("urdf", "mjcf"):
         path = Path(reader.string(kind))
         path = path if path.is_absolute() else folder / path
+        if path.is_dir():
+            raise reader.fail(kind, f"{path} is a folder; name the {kind.upper()} file in it")
         if not path.is_file():
             raise reader.fail(kind, f"no such file: {path}")
         files[kind] = path.resolve()
@@ -51,7 +53,8 @@ def read_robot_table(reader: TableReader, scene_path: Path) -> RobotSource:
             raise reader.fail("task_spaces", f"unknown task space {space!r}; valid: {', '.join(TASK_SPACES)}")
     motion = reader.sub("self_motion", {})
     motion.check_keys(set(spaces))
-    self_motion = {space: tuple(motion.strings(space)) for space in motion.table}
+    # an empty list: the task leaves no joint free (no self-motion; methods that need one skip the scene)
+    self_motion = {space: tuple(motion.strings(space, nonempty=False)) for space in motion.table}
     locked_table = reader.sub("locked", {})
     locked = {name: locked_table.number(name) for name in locked_table.table}
     dirs = tuple((p if p.is_absolute() else folder / p).resolve()

@@ -20,6 +20,7 @@ Every malformed key raises :class:`SceneFileError` naming the file and the key.
 from __future__ import annotations
 
 import importlib.util
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +40,7 @@ from redbench.problem.table_reader import (
     MAX_SEGMENTS,
     TableReader,
 )
+from redbench.robots.limits import limit_problem
 
 # The robots package holds the scene files (``robots/scenes/`` in a checkout, ``redbench/robots/scenes/`` in a
 # wheel); find_spec locates it without importing it.
@@ -268,15 +270,17 @@ def parse_scene(content: bytes, path: Path, scene_name: str | None = None) -> Sc
     limit_table = top.sub("limits", {})
     limit_table.check_keys({"velocity", "acceleration", "jerk"})
     for kind in limit_table.table:
-        values = limit_table.vector(kind, tuple(range(1, 64)))
-        if np.any(values <= 0):
-            raise limit_table.fail(kind, "every limit must be > 0")
+        values = limit_table.vector(kind, tuple(range(1, 64)), bound=math.inf)  # each checked against its range
+        for i, value in enumerate(values):
+            problem = limit_problem(kind, float(value))
+            if problem:
+                raise limit_table.fail(f"{kind}[{i}]", problem)
         limits[kind] = values
     reconstructed = top.get("reconstructed", False)
     if not isinstance(reconstructed, bool):
         raise top.fail("reconstructed", f"expected true or false, got {reconstructed!r}")
     return SceneSpec(
-        name=scene_name or str(top.get("name", path.stem)), path=path, description=str(top.get("description", "")),
+        name=scene_name or top.string("name", path.stem), path=path, description=top.string("description", ""),
         robot=robot, unit=unit, task_space=task_space, q0=q0, obstacles=tuple(obstacles),
         duration=duration, parts=parts, segments=tuple(segments), criterion=criterion,
         method_defaults={k: dict(v) for k, v in methods.items()}, reconstructed=bool(reconstructed), limits=limits,

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import datetime as dt
 import math
-import os
 import shutil
 from pathlib import Path
 
@@ -13,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from redbench.errors import RedbenchError
+from redbench.outputs import write_atomically
 from redbench.problem.instance_names import family_of
 from redbench.reporting import figures
 from redbench.reporting.best_gaps import best_achievable_blocks
@@ -455,8 +455,8 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             if path is not None:
                 doc.add(Figure(path, caption))
         md, html_path = directory / "report.md", directory / "report.html"
-        _write_atomically(md, doc.markdown(directory))
-        _write_atomically(html_path, doc.html())
+        write_atomically(md, lambda p: p.write_text(doc.markdown(directory)))
+        write_atomically(html_path, lambda p: p.write_text(doc.html()))
         created = False
         return md, html_path
     finally:
@@ -465,13 +465,3 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             shutil.rmtree(directory / "figures", ignore_errors=True)
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` beside ``path`` and rename it over: a full disk leaves the earlier file whole, never a
-    truncated one (the partial file is removed)."""
-    partial = path.with_name(f".{path.name}.partial")
-    try:
-        partial.write_text(text)
-        os.replace(partial, path)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise

@@ -7,6 +7,15 @@ from pathlib import Path
 from redbench.problem.problem import Problem
 
 
+def _self_motion_line(robot, task_space: str) -> str:
+    joints = robot.self_motion_joints.get(task_space)
+    if robot.manifold(task_space):
+        return f"self-motion {', '.join(joints or ()) or 'the analytic coordinate'} (analytic manifold)"
+    if not joints:
+        return f"self-motion none: the {task_space} task leaves no joint free (methods that need it skip the scene)"
+    return f"self-motion {', '.join(joints)} (numeric manifold)"
+
+
 def describe(problem: Problem) -> str:
     """A plain-text summary: robot, q0, task point at q0, obstacles, path, initial d_min."""
     s = problem.scene
@@ -21,8 +30,7 @@ def describe(problem: Problem) -> str:
         f"about      {s.description}",
         f"robot      {robot.name} ({robot.nq} joints: {', '.join(robot.joint_names)}), task {s.task_space}, "
         f"frame {robot.task_frame}",
-        f"self-motion {', '.join(robot.self_motion_joints[s.task_space])}"
-        f" ({'analytic manifold' if robot.manifold(s.task_space) else 'numeric manifold'})",
+        _self_motion_line(robot, s.task_space),
         "q0         " + ", ".join(f"{n}={v:.6g}" for n, v in zip(robot.joint_names, problem.q0)),
         f"task point {fmt(robot.task_point(problem.q0)[:dims])} {u} at q0",
         "obstacles:",

@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from redbench.errors import RedbenchError
+from redbench.outputs import write_atomically, writing
 from redbench.problem.instance_names import family_of
 from redbench.running.metrics import METRIC_COLUMNS
 from redbench.running.store import Store
@@ -69,11 +70,15 @@ def subset_note(directory: str | Path) -> str:
 
 def export(directory: str | Path, csv: str | Path | None = None, parquet: str | Path | None = None,
            all_runs: bool = False) -> pd.DataFrame:
+    """Write one row per cell of the store to ``csv`` and/or ``parquet``; each file written beside itself and
+    renamed over, so a full disk leaves no truncated file (an :class:`OutputError` names it)."""
     frame = cells_frame(directory, all_runs)
-    if csv:
-        frame.to_csv(csv, index=False)  # shortest repr: every float64 reads back to the same bits
-    if parquet:
-        frame.to_parquet(parquet, index=False)
+    for path, write in ((csv, lambda p: frame.to_csv(p, index=False)),  # shortest repr: float64s read back exact
+                        (parquet, lambda p: frame.to_parquet(p, index=False))):
+        if not path:
+            continue
+        with writing("the export", path, "the store is unchanged and no partial file is left"):
+            write_atomically(path, write)
     return frame
 
 

@@ -45,7 +45,8 @@ from redbench.problem.catalog import read_any_scene
 from redbench.problem.named_files import resolve_named_file, toml_names
 from redbench.problem.scene import resolve_scene_path, scene_names
 from redbench.problem.table_reader import MAX_FILE_BYTES, TableReader
-from redbench.running.metrics import PRACTICAL_MARGINS
+from redbench.robots import load_robot
+from redbench.running.metrics import MAX_PRACTICAL_MARGINS, PRACTICAL_MARGINS
 from redbench.running.version import code_version
 
 MATRICES_DIR = Path(__file__).resolve().parent.parent / "matrices"
@@ -98,6 +99,14 @@ def params_label(params: dict[str, Any]) -> str:
     return "[" + ",".join(f"{k}={params[k]}" for k in sorted(params)) + "]" if params else ""
 
 
+def _margin(table: TableReader, metric: str) -> float:
+    """A declared practical margin (SI), in ``[0, MAX_PRACTICAL_MARGINS[metric]]``."""
+    value, high = table.get(metric), MAX_PRACTICAL_MARGINS[metric]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= high:
+        raise table.fail(metric, f"expected a number in [0, {high:g}] (m), got {value!r}")
+    return float(value)
+
+
 def canonical_params(params: dict[str, Any]) -> str:
     return json.dumps(params, sort_keys=True, separators=(",", ":"))
 
@@ -122,12 +131,13 @@ def cell_key(scene_content: bytes, method: str, params: dict[str, Any], repeat: 
 
 
 def _expand_families(group: TableReader, scenes: list[str], scene_cache: dict,
-                     instance_paths: dict[str, tuple[str, int]]) -> list[str]:
+                     instance_paths: dict[str, tuple[str, int]], draw: bool = True) -> list[str]:
     """``FAMILY:N`` entries expanded into the names ``FAMILY#0`` … ``FAMILY#N−1`` (``FAMILY:START-END`` into
     ``FAMILY#START`` … ``FAMILY#END``), each instance drawn
     (and its content and defaults put in ``scene_cache``); a family that rejects most of its draws,
-    or an unknown family, fails naming the group's ``scenes`` key."""
-    from redbench.problem.families import instance_scene, resolve_family_path, summarise
+    or an unknown family, fails naming the group's ``scenes`` key. ``draw=False`` (a listing that only counts
+    cells) reads the family file but draws nothing: each instance gets a placeholder content."""
+    from redbench.problem.families import instance_scene, load_family, resolve_family_path, summarise
 
     out = []
     for scene in scenes:
@@ -148,6 +158,14 @@ def _expand_families(group: TableReader, scenes: list[str], scene_cache: dict,
                                            f"{10 * MAX_FAMILY_INSTANCES}, at most {MAX_FAMILY_INSTANCES} instances")
         try:
             family_path = resolve_family_path(match["family"])
+            if not draw:
+                family = load_family(family_path)
+                for i in range(start, start + count):
+                    name = f"{family.name}#{i}"
+                    scene_cache[name] = (f"{family_path}#{i} (not drawn)".encode(), {})
+                    instance_paths[name] = (f"{family_path}#{i}", i)
+                    out.append(name)
+                continue
             summarise(family_path, count, start)
             for i in range(start, start + count):
                 spec = instance_scene(family_path, i)
@@ -216,8 +234,11 @@ def _resolve_params(reader: TableReader, method: str, cls, scene_defaults: dict,
 
 
 def load_matrix(name_or_path: str | Path, only: str | None = None,
-                extra_plugins: tuple[str | Path, ...] = ()) -> Matrix:
+                extra_plugins: tuple[str | Path, ...] = (), draw_instances: bool = True) -> Matrix:
     """Read a matrix file and expand it into cells (validated names, types, parameters; keys computed).
+
+    ``draw_instances=False``: for a listing that only counts cells; family instances are not drawn (their cells
+    have placeholder keys and must not be run).
 
     ``extra_plugins`` are method files loaded by path besides the matrix's own ``plugins`` key (whose
     paths are relative to the matrix file); ``redbench run --plugin FILE.py`` passes them."""
@@ -250,7 +271,7 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
     version = code_version()
     margin_table = top.sub("margins", {})
     margin_table.check_keys(set(PRACTICAL_MARGINS))
-    margins = {**PRACTICAL_MARGINS, **{m: margin_table.number(m, nonnegative=True) for m in margin_table.table}}
+    margins = {**PRACTICAL_MARGINS, **{m: _margin(margin_table, m) for m in margin_table.table}}
     confirms = top.string("confirms", "") or None
     if confirms is not None and not _NAME.fullmatch(confirms):
         raise top.fail("confirms", f"{confirms!r} is not a plain matrix name (the exploratory matrix this run tests)")
@@ -268,6 +289,7 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
     scene_cache: dict[Path | str, tuple[bytes, dict]] = {}
     # a family instance's name → ("FAMILY_FILE#i", how workers load it; i)
     instance_paths: dict[str, tuple[str, int]] = {}
+    robots_loaded: set[str] = set()
     expanded = 0
     for g, table in enumerate(groups):
         group = top.item("groups", g, table)
@@ -277,7 +299,7 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
         scene_list = group.strings("scenes")
         scene_list = scene_names() if scene_list == ["*"] else scene_list
         series_count = group.integer("series", MAX_FAMILY_INSTANCES, low=0, high=MAX_FAMILY_INSTANCES)
-        scene_list = _expand_families(group, scene_list, scene_cache, instance_paths)
+        scene_list = _expand_families(group, scene_list, scene_cache, instance_paths, draw_instances)
         method_list = group.strings("methods")
         method_list = sorted(sources) if method_list == ["*"] else method_list
         for m in method_list:
@@ -302,6 +324,9 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                     scene_path = resolve_scene_path(scene if not str(scene).endswith(".toml") else path.parent / scene)
                 if scene_path not in scene_cache:
                     spec = read_any_scene(scene_path)
+                    if spec.robot_source is None and spec.robot not in robots_loaded:
+                        load_robot(spec.robot)  # a robot plugin that cannot be built refuses the run, not its cells
+                        robots_loaded.add(spec.robot)
                     scene_cache[scene_path] = (spec.content, spec.method_defaults)
             except RedbenchError as exc:
                 raise group.fail("scenes", str(exc)) from None

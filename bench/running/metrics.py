@@ -45,6 +45,8 @@ TIMING_COLUMNS = ("median_step_s", "p90_step_s", "total_s")
 # repeatability (±0.1 mm for the Panda and the UR5) times ten, and of the safety distances a QP IK keeps
 # (0.2 mm here); a matrix may set its own (`[margins] min_clearance_m = ...`).
 PRACTICAL_MARGINS = {"min_clearance_m": 1e-3}
+# the largest margin a matrix may declare (m): beyond it every difference a report prints would be a tie
+MAX_PRACTICAL_MARGINS = {"min_clearance_m": 0.1}
 # Runtime: a method timed within FLOOR_MARGIN of its lean floor (``redbench perf``) is timed as its algorithm, not
 # its framework; a runtime ratio within RUNTIME_TIE of 1 is a tie (claim 6)
 FLOOR_MARGIN = 1.3

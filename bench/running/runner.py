@@ -22,7 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from redbench.errors import RedbenchError
+from redbench.outputs import writing
 from redbench.running.cell import CellResult, run_cell
+from redbench.running.lifetime import Terminated, raise_terminated
 from redbench.running.matrix import Cell, Matrix
 from redbench.running.store import Store
 from redbench.running.version import environment
@@ -42,10 +44,6 @@ class RunSummary:
     interrupted: bool
     crashed: int = 0
     signal: str | None = None  # "SIGINT" or "SIGTERM" when interrupted
-
-
-class Terminated(Exception):
-    """SIGTERM arrived: stop as on Ctrl-C, every finished cell stored, no worker left behind."""
 
 
 def select_cells(matrix: Matrix, stored: dict[str, str], rerun: str | None) -> list[Cell]:
@@ -198,10 +196,11 @@ class _FolderLock:
             self.file.close()
             raise RedbenchError(f"{self.path.parent} is being written by another redbench run ({holder}); wait "
                                 f"for it to finish or give another --out") from None
-        self.file.seek(0)
-        self.file.truncate()
-        self.file.write(f"pid {os.getpid()}")
-        self.file.flush()
+        with writing("the run's lock file", self.path, "the store is unchanged"):
+            self.file.seek(0)
+            self.file.truncate()
+            self.file.write(f"pid {os.getpid()}")
+            self.file.flush()
         return self
 
     def __exit__(self, *exc) -> None:
@@ -222,10 +221,6 @@ def _summaries(matrix: Matrix) -> tuple[dict[str, str], dict[str, list[str]], di
     return ({m: cls.summary for m, cls in classes.items()},
             {m: list(cls.departures) for m, cls in classes.items() if getattr(cls, "departures", ())},
             {m: list(cls.like_for_like) for m, cls in classes.items() if getattr(cls, "like_for_like", None)})
-
-
-def _raise_terminated(signum, frame):
-    raise Terminated()
 
 
 def run_matrix(matrix: Matrix, out: str | Path, *, workers: int = 1, executor: str = "local",
@@ -327,7 +322,7 @@ def _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progr
                    maxinterval=10.0 if tty else 60.0)
     ran = failures = crashed = 0
     interrupted, caught = False, None
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    previous = signal.signal(signal.SIGTERM, raise_terminated)
     try:
         for cell, result in results:
             try:
@@ -343,10 +338,8 @@ def _run_locked(matrix, out, workers, executor, scheduler, rerun, timeout, progr
             if bar:
                 bar.set_postfix(failures=failures, last=cell.id[:40], refresh=False)
                 bar.update(1)
-    except KeyboardInterrupt:
-        interrupted, caught = True, "SIGINT"
-    except Terminated:
-        interrupted, caught = True, "SIGTERM"
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM as lifetime.Terminated
+        interrupted, caught = True, "SIGTERM" if isinstance(exc, Terminated) else "SIGINT"
     finally:
         signal.signal(signal.SIGTERM, previous)
         results.close()

@@ -14,11 +14,12 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
-from redbench.errors import RedbenchError
+from redbench.errors import OutputError, RedbenchError
 from redbench.running.cell import CellResult
 from redbench.running.matrix import Cell, canonical_params
 from redbench.running.metrics import Series
@@ -46,6 +47,8 @@ CREATE TABLE IF NOT EXISTS optima (
 # is where stores written before kept them, still read
 SERIES_COLUMNS = ("t", "q", "target", "end_point", "d_min", "clearance", "h", "contacts", "step_s",
                   "orientation_error")
+# SQLite's result codes for a store that is whole but cannot be written here (disk full, read-only, permissions)
+WRITE_ERRORS = ("SQLITE_FULL", "SQLITE_IOERR", "SQLITE_READONLY", "SQLITE_CANTOPEN", "SQLITE_PERM")
 STATUSES = ("ok", "failed", "timeout", "skipped", "crashed")
 # what every store has had since the first: checked when a store is opened, so a damaged or foreign file is
 # named with what it lacks instead of failing at its first query
@@ -100,6 +103,9 @@ class Store:
             self.series_columns = tuple(c if c in series_present else f"NULL AS {c}" for c in SERIES_COLUMNS)
             self.tables = {row[0] for row in self.conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         except sqlite3.DatabaseError as exc:
+            if getattr(exc, "sqlite_errorname", "").startswith(WRITE_ERRORS):
+                raise OutputError(f"cannot open the store {self.path} for writing: {exc} (the disk may be full or "
+                                  "the folder read-only); the store is as it was, every cell in it kept") from None
             raise RedbenchError(f"{self.path} is not a usable redbench store ({exc}); give another folder or move "
                                 f"the file away") from None
         except OSError as exc:
@@ -189,10 +195,22 @@ class Store:
                          "robustness": json.loads(robustness) if robustness else None})
         return sorted(rows, key=lambda r: (r["scene"], r["method"], r["params"], r["repeat"]))
 
+    @contextmanager
+    def _writing(self, what: str):
+        """A write SQLite refuses for want of room or permission: one :class:`OutputError` line, not a store
+        called unreadable (the transaction is rolled back; every row stored before it is kept)."""
+        try:
+            yield
+        except sqlite3.OperationalError as exc:
+            if not getattr(exc, "sqlite_errorname", "").startswith(WRITE_ERRORS):
+                raise
+            raise OutputError(f"cannot store {what} in {self.path}: {exc} (the disk may be full or the folder "
+                              "read-only); everything stored before it is kept") from None
+
     def write_optimum(self, scene: str, scene_digest: str, optimum, seconds: float) -> None:
         """Store a scene's best achievable trajectory for one objective (``redbench.analysis.best_achievable``),
-        replacing an earlier one."""
-        with self.conn:
+        replacing an earlier one; a store that cannot be written raises :class:`OutputError` (what it held kept)."""
+        with self._writing(f"the optimum of {scene}"), self.conn:
             self.conn.execute(
                 "INSERT OR REPLACE INTO optima (scene, objective, scene_digest, value, grid, bound, q, clearance, h, "
                 "joints, limits_source, seconds) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",

@@ -15,7 +15,6 @@ SIGTERM or Ctrl-C the runner kills them itself.
 
 from __future__ import annotations
 
-import ctypes
 import faulthandler
 import multiprocessing as mp
 import os
@@ -25,9 +24,9 @@ from collections.abc import Iterator
 from multiprocessing.connection import wait
 
 from redbench.running.cell import CellResult, run_cell
+from redbench.running.lifetime import die_with_parent
 from redbench.running.matrix import Cell
 
-PR_SET_PDEATHSIG = 1
 GRACE_S = 1.0
 GRACE_FRACTION = 0.1
 
@@ -36,14 +35,6 @@ def hard_deadline(timeout: float | None) -> float | None:
     """Seconds after which a cell's worker is killed: the timeout plus a grace, so the cell's own
     check between steps (a cleaner message) fires first when it can."""
     return None if timeout is None else timeout + GRACE_S + GRACE_FRACTION * timeout
-
-
-def die_with_parent() -> None:
-    """Linux: have the kernel send SIGKILL to this process when its parent dies."""
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-    except (OSError, AttributeError):  # not Linux: the runner's own clean-up still applies
-        pass
 
 
 def _worker_main(conn, parent_pid: int) -> None:

@@ -1,0 +1,198 @@
+"""Bad robots as a careless author writes them: a robot plugin that cannot be loaded or built, an inline robot
+with no spare joint or a zero velocity limit, limits and margins outside physical sense. Each is one line naming
+the plugin or file, the key and the valid options, exit 2, no traceback; a scene a method cannot run is a
+skipped cell with its reason, never a crash."""
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from tests.test_inline_robots import TWO_LINK_URDF, _scene
+
+ROOT = Path(__file__).resolve().parent.parent
+S1_TEXT = (ROOT / "robots" / "scenes" / "paper-s1.toml").read_text()
+
+BROKEN_ROBOTS = '''
+from redbench.robots.planar3r import build as build_3r
+
+
+def raises():
+    open("arm4_missing.urdf").read()
+
+
+def bad_joint():
+    robot = build_3r()
+    robot.name, robot.manifolds = "bad-joint", {}
+    robot.self_motion_joints = {"xy": ("elbow_typo",)}
+    return robot
+
+
+def bad_frame():
+    robot = build_3r()
+    robot.task_frame = "no_such_frame"
+    return robot
+
+
+NOT_CALLABLE = 3
+'''
+ENTRY_POINTS = {"raises": "broken_robots:raises", "missing-module": "no_such_module_here:build",
+                "syntax": "broken_syntax:build", "missing-attr": "broken_robots:nothing",
+                "bad-joint": "broken_robots:bad_joint", "bad-frame": "broken_robots:bad_frame",
+                "not-callable": "broken_robots:NOT_CALLABLE", "panda": "broken_robots:bad_joint"}
+
+
+@pytest.fixture(scope="module")
+def plugin_path(tmp_path_factory) -> Path:
+    """A folder holding a distribution with one broken robot plugin per entry point (put on PYTHONPATH)."""
+    folder = tmp_path_factory.mktemp("broken_robots")
+    (folder / "broken_robots.py").write_text(BROKEN_ROBOTS)
+    (folder / "broken_syntax.py").write_text("def build(:\n    pass\n")
+    dist = folder / "broken_robots-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-robots\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[redbench.robots]\n" + "".join(f"{k} = {v}\n" for k, v in
+                                                                          ENTRY_POINTS.items()))
+    return folder
+
+
+def redbench(*args: str, cwd: Path | None = None, path: Path | None = None) -> subprocess.CompletedProcess:
+    env = {**os.environ, **({"PYTHONPATH": str(path)} if path else {})}
+    return subprocess.run([sys.executable, "-m", "redbench.cli", *args], capture_output=True, text=True, timeout=300,
+                          cwd=cwd, env=env)
+
+
+def one_line_error(proc: subprocess.CompletedProcess, *fragments: str) -> str:
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if "error" in line]
+    assert len(errors) == 1, proc.stderr
+    for fragment in fragments:
+        assert fragment in errors[0], errors[0]
+    return errors[0]
+
+
+@pytest.mark.parametrize("name, fragments", [
+    ("raises", ["entry point broken_robots:raises", "broken-robots 0.1", "FileNotFoundError",
+                "arm4_missing.urdf", "broken_robots.py:6"]),
+    ("missing-module", ["no_such_module_here:build", "cannot be loaded", "ModuleNotFoundError"]),
+    ("syntax", ["broken_syntax:build", "SyntaxError", "broken_syntax.py:1"]),
+    ("missing-attr", ["broken_robots:nothing", "AttributeError", "nothing"]),
+    ("not-callable", ["names a int, not a callable"]),
+    ("bad-joint", ["self-motion joint 'elbow_typo' (xy) is not a joint", "joints: theta1, theta2, theta3"]),
+    ("bad-frame", ["task frame 'no_such_frame' is not a frame"]),
+])
+def test_a_broken_robot_plugin_is_one_line_in_check_robot_and_when_a_scene_loads(tmp_path, plugin_path, name,
+                                                                                fragments):
+    one_line_error(redbench("check-robot", name, path=plugin_path), f"robot plugin {name!r}", *fragments)
+    scene = tmp_path / "scene.toml"
+    scene.write_text(S1_TEXT.replace('robot = "planar3r"', f'robot = "{name}"'))
+    one_line_error(redbench("show", str(scene), path=plugin_path), *fragments)
+    matrix = tmp_path / "m.toml"
+    matrix.write_text('name = "m"\n[[groups]]\nscenes = ["scene.toml"]\nmethods = ["gpm"]\n')
+    one_line_error(redbench("run", str(matrix), "--out", str(tmp_path / "out"), path=plugin_path),
+                   "groups[0].scenes", *fragments)
+    assert not (tmp_path / "out").exists()  # refused before a store is made: no cell stored as the method's failure
+
+
+def test_a_plugin_robot_named_like_a_built_in_is_named_as_refused(plugin_path):
+    proc = redbench("list", "robots", path=plugin_path)
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("panda ")]
+    assert len(lines) == 2 and any("refused" in line and "broken_robots:bad_joint" in line for line in lines)
+    assert any(line.split()[1] == "built-in" for line in lines)
+
+
+def test_an_inline_robot_with_no_spare_joint_is_shown_and_skipped_by_the_stepwise_method(tmp_path):
+    """The 3-joint arm on an xyz task: no self-motion; `show` says so, the stepwise cell is skipped with the
+    reason (it crashed with KeyError), and `self_motion = { xyz = [] }` is accepted as the same thing."""
+    (tmp_path / "arm.urdf").write_text(TWO_LINK_URDF)
+    table = '[robot]\nname = "two-link"\nurdf = "arm.urdf"\ntask_frame = "hand"\ntask_spaces = ["xyz"]\n'
+    for extra in ("", "self_motion = { xyz = [] }\n"):
+        scene = _scene(tmp_path, table + extra)
+        shown = redbench("show", scene)
+        assert shown.returncode == 0, shown.stderr
+        assert "self-motion none: the xyz task leaves no joint free" in shown.stdout
+    matrix = tmp_path / "m.toml"
+    matrix.write_text('name = "m"\n[[groups]]\nscenes = ["scene.toml"]\nmethods = ["stepwise", "qp"]\n')
+    proc = redbench("run", str(matrix), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 0, proc.stderr
+    row = next(line for line in proc.stdout.splitlines() if line.strip().startswith("stepwise"))
+    assert "skipped" in row and "needs a self-motion variable" in row
+    assert "crashed" not in proc.stdout
+
+
+@pytest.mark.parametrize("edit, fragments", [
+    (lambda urdf: urdf.replace('velocity="2"', 'velocity="0"', 1),
+     ["robot.urdf", "joint 'shoulder' has a velocity limit of 0", "> 0", "locked = { shoulder = VALUE }"]),
+    (lambda urdf: urdf, ["limits.velocity", "joint 0 (shoulder): 3 is above the robot's 2"]),
+])
+def test_an_inline_robots_model_velocity_limits_are_its_published_ones(tmp_path, edit, fragments):
+    """A URDF velocity limit of 0 is refused (a joint held still); a scene's [limits] may only tighten the
+    URDF's (2 rad/s here), as for a built-in robot."""
+    (tmp_path / "arm.urdf").write_text(edit(TWO_LINK_URDF))
+    table = ('[robot]\nname = "two-link"\nurdf = "arm.urdf"\ntask_frame = "hand"\ntask_spaces = ["xyz"]\n'
+             'self_motion = { xyz = [] }\n')
+    scene = Path(_scene(tmp_path, table))
+    scene.write_text(scene.read_text() + "[limits]\nvelocity = [3.0, 1.0, 1.0]\n")
+    one_line_error(redbench("show", str(scene)), *fragments)
+
+
+def test_an_inline_robots_limits_come_from_its_urdf():
+    import redbench as rb
+
+    problem = rb.load_problem(str(ROOT / "robots" / "scenes" / "xarm7-reach.toml"))
+    assert problem.limits.velocity is not None and problem.limits.velocity.tolist() == [3.14] * 7  # the URDF's
+    assert "model file" in problem.limits.sources["velocity"]
+
+
+def test_a_urdf_path_that_is_a_folder_is_named_as_a_folder(tmp_path):
+    (tmp_path / "arm").mkdir()
+    scene = _scene(tmp_path, '[robot]\nurdf = "arm"\ntask_frame = "hand"\n')
+    one_line_error(redbench("show", scene), "robot.urdf", "is a folder; name the URDF file in it")
+
+
+def test_a_continuous_joint_counts_once_in_the_self_motion_error(tmp_path):
+    """Pinocchio gives a continuous joint nq = 2 (cos, sin) but one degree of freedom: the error counts
+    degrees of freedom (4 joints, xyz: 1 free), not nq (5)."""
+    urdf = TWO_LINK_URDF.replace('<joint name="wrist" type="revolute">', '<joint name="wrist" type="continuous">')
+    urdf = urdf.replace('<link name="hand"/>', '<link name="hand"/><link name="tool"/>').replace(
+        "</robot>", '<joint name="roll" type="revolute"><parent link="hand"/><child link="tool"/>'
+                    '<axis xyz="0 0 1"/><limit lower="-3" upper="3" velocity="2" effort="1"/></joint></robot>')
+    (tmp_path / "arm.urdf").write_text(urdf)
+    table = ('[robot]\nurdf = "arm.urdf"\ntask_frame = "tool"\n'
+             'self_motion = { xyz = ["shoulder", "elbow"] }\n')
+    one_line_error(redbench("show", _scene(tmp_path, table, q0="[0.3, 0.6, -0.4, 0.0]")),
+                   "self_motion.xyz", "2 joints given; a xyz task leaves 1 of the robot's 4 free")
+
+
+@pytest.mark.parametrize("limits, fragments", [
+    ("velocity = [1e-300, 1.0, 1.0]", ["limits.velocity[0]", "[0.001, 1000]", "1e-300"]),
+    ("acceleration = [1.0, 1e9, 1.0]", ["limits.acceleration[1]", "[0.001, 100000]"]),
+    ("jerk = [1.0, 1.0, -5.0]", ["limits.jerk[2]", "[0.001, 1e+07]"]),
+])
+def test_scene_limits_outside_physical_sense_are_refused_with_the_valid_range(tmp_path, limits, fragments):
+    scene = tmp_path / "s.toml"
+    scene.write_text(S1_TEXT + f"\n[limits]\n{limits}\n")
+    one_line_error(redbench("show", str(scene)), str(scene), *fragments)
+
+
+@pytest.mark.parametrize("value", ["1e9", "-0.001", "true"])
+def test_a_practical_margin_outside_its_range_is_refused(tmp_path, value):
+    matrix = tmp_path / "m.toml"
+    matrix.write_text(f'name = "m"\n[margins]\nmin_clearance_m = {value}\n[[groups]]\nscenes = ["paper-s1"]\n'
+                      'methods = ["gpm"]\n')
+    one_line_error(redbench("run", str(matrix), "--out", str(tmp_path / "out")), "margins.min_clearance_m",
+                   "[0, 0.1] (m)")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("key, value", [("name", "{ a = 1 }"), ("description", "[1, 2]")])
+def test_a_scene_name_or_description_that_is_not_a_string_is_refused(tmp_path, key, value):
+    scene = tmp_path / "s.toml"
+    lines = [line for line in S1_TEXT.splitlines() if not line.startswith(f"{key} ")]
+    scene.write_text(textwrap.dedent(f"{key} = {value}\n" + "\n".join(lines) + "\n"))
+    one_line_error(redbench("show", str(scene)), f"key '{key}'", "expected a string")
