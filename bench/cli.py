@@ -228,10 +228,20 @@ def _cmd_best(args: argparse.Namespace) -> int:
 
 def _cmd_check_robot(args: argparse.Namespace) -> int:
     """The robot conformance check (``redbench.robots.conformance``): one line per problem, exit 1 if any."""
+    from redbench.problem.catalog import load_problem
     from redbench.robots import load_robot
     from redbench.robots.conformance import check_robot
+    from redbench.robots.registry import robot_names
 
-    problems = check_robot(load_robot(args.name), samples=args.samples)
+    if args.name in robot_names():
+        robot = load_robot(args.name)
+    else:  # a scene file, a built-in scene or FAMILY#i: the robot it names, inline robots included
+        try:
+            robot = load_problem(args.name).robot
+        except RedbenchError as exc:
+            raise RedbenchError(f"check-robot {args.name}: not a robot ({', '.join(robot_names())}) nor a scene "
+                                f"that loads: {exc}") from None
+    problems = check_robot(robot, samples=args.samples)
     for problem in problems:
         print(f"{args.name}: {problem}")
     print(f"{args.name}: " + (f"{len(problems)} problem(s)" if problems else
@@ -318,8 +328,9 @@ def build_parser() -> argparse.ArgumentParser:
     lister.add_argument("what", choices=("methods", "scenes", "matrices", "families", "robots"))
     lister.add_argument("--plugin", action="append", metavar="FILE.py", help="also load methods from this file")
     lister.set_defaults(func=_cmd_list)
-    check = sub.add_parser("check-robot", help="the robot conformance check (a built-in or a robot plugin)")
-    check.add_argument("name", help="robot name (redbench list robots)")
+    check = sub.add_parser("check-robot", help="the robot conformance check: a built-in, a robot plugin, or the "
+                                               "robot of a scene (a file, a name or FAMILY#i; inline robots too)")
+    check.add_argument("name", help="robot name (redbench list robots), or a scene file, name or FAMILY#i")
     check.add_argument("--samples", type=bounded_int(1, MAX_SAMPLES), default=200, metavar="N",
                        help="random configurations for FK and the manifold round trip (default 200)")
     check.set_defaults(func=_cmd_check_robot)

@@ -167,6 +167,7 @@ class Robot:
     package_dirs: tuple[str, ...] = ()
     limits: object = None  # JointLimits (robots/limits.py): published velocity, acceleration, jerk maxima
     origin: str = ""  # a robot plugin's distribution, version and code digest (keys its cells); "" for the suite's
+    source_files: tuple[str, ...] = ()  # files it is built from beyond the suite's code (robots/source_files.py)
 
     def __post_init__(self) -> None:
         self.task_frame_id = self.model.getFrameId(self.task_frame)

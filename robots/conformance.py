@@ -74,10 +74,11 @@ def _fk(robot: Robot, configurations: np.ndarray) -> list[str]:
     path = getattr(robot, "urdf_path", None)
     if not path:
         return []
+    mjcf = str(path).lower().endswith((".xml", ".mjcf"))
     try:
-        fresh = pin.buildModelFromUrdf(str(path))
+        fresh = pin.buildModelFromMJCF(str(path)) if mjcf else pin.buildModelFromUrdf(str(path))
     except (RuntimeError, ValueError, OSError):
-        return [f"its URDF {path} does not load in Pinocchio"]
+        return [f"its {'MJCF' if mjcf else 'URDF'} file {path} does not load in Pinocchio"]
     names = [fresh.names[j] for j in range(1, fresh.njoints)]
     if names != list(robot.joint_names) or not fresh.existFrame(robot.task_frame):
         return []  # a model built from the URDF (joints locked or added): nothing to compare against

@@ -22,6 +22,7 @@ import pinocchio as pin
 from redbench.robots.base import Robot
 from redbench.robots.capsule_fit import capsules_from_meshes
 from redbench.robots.limits import JointLimits
+from redbench.robots.source_files import mesh_files
 
 DEFAULT_CAPSULE_MARGIN_M = 0.002
 
@@ -81,12 +82,13 @@ def build_inline(source: RobotSource) -> Robot:
             ids.append(joint)
             q_ref[model.idx_qs[joint]] = value
         model, geometry = pin.buildReducedModel(model, geometry, ids, q_ref)
+    files = (path, *mesh_files(geometry))  # the model file and every mesh its capsules are fitted to
     geometry = capsules_from_meshes(model, geometry, source.capsule_margin)
     joints = [model.names[j] for j in range(1, model.njoints)]
     return Robot(name=source.name, model=model, collision_model=geometry, task_frame=source.task_frame,
                  task_spaces=source.task_spaces, self_motion_joints=dict(source.self_motion), manifolds={},
                  planar=False, draw_frames=(*joints, source.task_frame), urdf_path=path,
-                 package_dirs=tuple(str(d) for d in source.package_dirs))
+                 package_dirs=tuple(str(d) for d in source.package_dirs), source_files=files)
 
 
 class RobotSourceError(Exception):

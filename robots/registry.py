@@ -25,6 +25,7 @@ from redbench.robots.iiwa import build as build_iiwa
 from redbench.robots.limits import JointLimits, robot_limits
 from redbench.robots.panda import build as build_panda
 from redbench.robots.planar3r import build as build_planar3r
+from redbench.robots.source_files import files_digest, mesh_files, module_files
 from redbench.robots.ur5_rail import build as build_ur5_rail
 from redbench.robots.window import build as build_window
 
@@ -55,24 +56,21 @@ def robot_names() -> tuple[str, ...]:
     return tuple(sorted({*_BUILDERS, *plugin_robots()}))
 
 
-def plugin_origin(name: str) -> str:
-    """A robot plugin's distribution, version and the sha256 of its Python files (the distribution's recorded
-    files, else the entry point's module): a new version or an edited manifold gives its cells new keys."""
-    import hashlib
-    import importlib.util
-
+def plugin_origin(name: str, robot: Robot | None = None) -> str:
+    """A robot plugin's distribution, version and one digest of every file it is built from: its package's
+    files where the import system finds them (an editable install's real source, not the loader stub its
+    distribution records), the distribution's recorded files, and the robot's URDF, visual source and collision
+    meshes wherever they lie (``robots.source_files``): a new version, an edited URDF or manifold gives its cells
+    new keys."""
     ep = next(ep for ep in entry_points(group=GROUP) if ep.name == name)
     dist = getattr(ep, "dist", None)
-    files = [Path(str(dist.locate_file(f))) for f in (dist.files or []) if str(f).endswith(".py")] if dist else []
-    if not files:
-        spec = importlib.util.find_spec(ep.module)
-        files = [Path(spec.origin)] if spec is not None and spec.origin else []
-    digest = hashlib.sha256()
-    for path in sorted(files):
-        if path.is_file():
-            digest.update(hashlib.sha256(path.read_bytes()).digest())
+    files = module_files(ep.module)
+    files += [str(dist.locate_file(f)) for f in (dist.files or []) if not str(f).endswith((".pyc", "RECORD"))] \
+        if dist else []
+    if robot is not None:
+        files += [robot.urdf_path, robot.visual_source, *robot.source_files, *mesh_files(robot.collision_model)]
     label = f"{dist.metadata['Name']} {dist.version}" if dist is not None else ep.value
-    return f"{label} (entry point {ep.value}) sha256:{digest.hexdigest()[:16]}"
+    return f"{label} (entry point {ep.value}) sha256:{files_digest(files) or 'no files'}"
 
 
 def _package_dir(name: str) -> Path:
@@ -148,7 +146,7 @@ def _cached(name: str) -> Robot:
         return robot
     robot = _plugin_robot(name)
     if isinstance(robot, Robot):
-        robot.origin = plugin_origin(name)
+        robot.origin = plugin_origin(name, robot)
     if not isinstance(robot, Robot):
         raise RedbenchError(f"robot plugin {name!r} ({plugin_robots()[name]}) returned a {type(robot).__name__}, "
                             "not a redbench.robots.Robot")

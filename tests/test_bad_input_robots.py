@@ -196,3 +196,97 @@ def test_a_scene_name_or_description_that_is_not_a_string_is_refused(tmp_path, k
     lines = [line for line in S1_TEXT.splitlines() if not line.startswith(f"{key} ")]
     scene.write_text(textwrap.dedent(f"{key} = {value}\n" + "\n".join(lines) + "\n"))
     one_line_error(redbench("show", str(scene)), f"key '{key}'", "expected a string")
+
+
+def _keys(matrix) -> set[str]:
+    from redbench.robots import inline, registry
+    from redbench.running.matrix import load_matrix
+
+    inline._BUILT.clear()  # a new process in real use: robots built afresh
+    registry._cached.cache_clear()
+    return {c.key for c in load_matrix(matrix).cells}
+
+
+def test_editing_an_inline_robots_urdf_or_a_mesh_reruns_its_cells_and_an_unrelated_file_does_not(tmp_path):
+    """The key covers the URDF and every mesh its capsules are fitted to; a file beside them it does not use
+    leaves the keys as they were."""
+    box = "<geometry><box size=\"0.04 0.04 0.4\"/></geometry>"
+    mesh = "<geometry><mesh filename=\"upper.stl\"/></geometry>"
+    (tmp_path / "arm.urdf").write_text(TWO_LINK_URDF.replace(box, mesh, 1))
+    _write_stl_box(tmp_path / "upper.stl", 0.02)
+    _scene(tmp_path, '[robot]\nurdf = "arm.urdf"\ntask_frame = "hand"\nself_motion = { xyz = [] }\n')
+    matrix = tmp_path / "m.toml"
+    matrix.write_text('name = "m"\n[[groups]]\nscenes = ["scene.toml"]\nmethods = ["gpm", "qp"]\n')
+    before = _keys(matrix)
+    (tmp_path / "notes.txt").write_text("unrelated")
+    assert _keys(matrix) == before
+    _write_stl_box(tmp_path / "upper.stl", 0.03)  # the mesh grows
+    after_mesh = _keys(matrix)
+    assert after_mesh.isdisjoint(before)
+    (tmp_path / "arm.urdf").write_text(TWO_LINK_URDF.replace(box, mesh, 1).replace('xyz="0 0 0.4"', 'xyz="0 0 0.42"'))
+    assert _keys(matrix).isdisjoint(after_mesh | before)
+
+
+def _write_stl_box(path: Path, half: float) -> None:
+    """An ASCII STL tetrahedron of size ``half`` (m) standing on z = 0, 0.4 m tall."""
+    v = [(-half, -half, 0.0), (half, -half, 0.0), (0.0, half, 0.0), (0.0, 0.0, 0.4)]
+    faces = [(0, 2, 1), (0, 1, 3), (1, 2, 3), (2, 0, 3)]
+    lines = ["solid t"]
+    for face in faces:
+        lines += ["facet normal 0 0 0", "outer loop", *(f"vertex {v[i][0]} {v[i][1]} {v[i][2]}" for i in face),
+                  "endloop", "endfacet"]
+    path.write_text("\n".join([*lines, "endsolid t"]) + "\n")
+
+
+def test_editing_a_robot_plugins_module_reruns_its_cells(tmp_path, monkeypatch):
+    """A plugin found where the import system finds it (as an editable install is): its module's edit gives
+    its cells new keys; the built-in robot's cells keep theirs."""
+    (tmp_path / "my_edit_arm.py").write_text("from redbench.robots.planar3r import build as b\n\n\n"
+                                             "def build():\n    r = b()\n    r.name = 'edit-3r'\n    return r\n")
+    dist = tmp_path / "my_edit_arm-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: my-edit-arm\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[redbench.robots]\nedit-3r = my_edit_arm:build\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (tmp_path / "scene.toml").write_text(S1_TEXT.replace('robot = "planar3r"', 'robot = "edit-3r"'))
+    matrix = tmp_path / "m.toml"
+    matrix.write_text('name = "m"\n[[groups]]\nscenes = ["scene.toml", "paper-s1"]\nmethods = ["gpm"]\n')
+    try:
+        first = _keys(matrix)
+        (tmp_path / "my_edit_arm.py").write_text((tmp_path / "my_edit_arm.py").read_text() + "# edited\n")
+        second = _keys(matrix)
+    finally:
+        sys.modules.pop("my_edit_arm", None)
+    assert len(first & second) == 1  # paper-s1 on the built-in 3R keeps its key; the plugin's cell has a new one
+
+
+def test_check_robot_takes_a_scene_file_with_an_inline_robot_and_a_family_instance(tmp_path):
+    """An inline robot had no command-line check: `check-robot SCENE` checks the robot a scene names (its FK
+    against Pinocchio's reading of the same URDF or MJCF), as `check-robot FAMILY#i` does a family's."""
+    from tests.test_inline_robots import TWO_LINK_MJCF
+
+    (tmp_path / "arm.xml").write_text(TWO_LINK_MJCF)
+    scene = _scene(tmp_path, '[robot]\nmjcf = "arm.xml"\ntask_frame = "tip"\nself_motion = { xyz = [] }\n')
+    for target in (scene, "panda-clutter#3"):
+        proc = redbench("check-robot", target, "--samples", "10")
+        assert proc.returncode == 0 and f"{target}: conforms" in proc.stdout, proc.stdout + proc.stderr
+    one_line_error(redbench("check-robot", "no-such-thing"), "not a robot", "nor a scene that loads")
+
+
+def test_an_mjcf_robot_is_skipped_by_the_drake_peers_with_the_reason_and_tracked_by_the_others(tmp_path):
+    """Drake's peers read the robot's URDF: on a robot read from MJCF they crashed the run (Drake's URDF reader
+    given MJCF text); now each is a skipped cell that says why, and pink, mink and the QP IK run."""
+    pytest.importorskip("pydrake")
+    from tests.test_inline_robots import TWO_LINK_MJCF
+
+    (tmp_path / "arm.xml").write_text(TWO_LINK_MJCF)
+    _scene(tmp_path, '[robot]\nname = "two-link"\nmjcf = "arm.xml"\ntask_frame = "tip"\nself_motion = { xyz = [] }\n')
+    matrix = tmp_path / "m.toml"
+    matrix.write_text('name = "m"\n[[groups]]\nscenes = ["scene.toml"]\n'
+                      'methods = ["qp", "drake-diffik", "drake-diffik-collision", "drake-ik"]\n')
+    proc = redbench("run", str(matrix), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 0, proc.stderr
+    rows = {line.split()[0]: line for line in proc.stdout.splitlines() if line.startswith("  ")}
+    for peer in ("drake-diffik", "drake-diffik-collision", "drake-ik"):
+        assert "skipped" in rows[peer] and "reads the robot's URDF" in rows[peer]
+    assert rows["qp"].split()[1] == "ok"

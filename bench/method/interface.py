@@ -12,6 +12,7 @@ import importlib.util
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -89,12 +90,14 @@ class Requirements:
         task_spaces: the task spaces it can track (``"xy"``, ``"xyz"``, ``"pose"``); None: all.
         dependencies: importable module names (optional dependencies such as ``"pink"``).
         install_hint: how to get them, appended to the reason a missing one gives.
+        urdf: needs the robot as a URDF file (``robot.urdf_path``): a robot read from MJCF has none.
         self_motion: needs a self-motion variable for the task (a spare joint, or an analytic manifold): a robot
             whose task leaves no joint free has none.
     """
 
     analytic_manifold: bool = False
     self_motion: bool = False
+    urdf: bool = False
     task_spaces: tuple[str, ...] | None = None
     dependencies: tuple[str, ...] = ()
     install_hint: str = ""
@@ -147,6 +150,9 @@ class Method(ABC):
                 not problem.robot.self_motion_joints.get(problem.task_space):
             return (f"needs a self-motion variable; robot {problem.robot.name!r} has no spare joint for the "
                     f"{problem.task_space} task")
+        if req.urdf and not str(problem.robot.urdf_path).lower().endswith(".urdf"):
+            return (f"reads the robot's URDF; robot {problem.robot.name!r} comes from "
+                    f"{Path(str(problem.robot.urdf_path)).name or 'no file'}, not a URDF")
         for dep in req.dependencies:
             if importlib.util.find_spec(dep) is None:
                 return f"needs the optional dependency {dep!r}" + (f" ({req.install_hint})" if req.install_hint else "")

@@ -24,7 +24,8 @@ A family in ``scenes`` is ``FAMILY:N`` (instances 0 … N−1) or ``FAMILY:START
 inclusive: fresh instances for a confirmatory run).
 
 Each cell has a key: sha256 of the scene file's content, the method, its parameters, the
-repeat and the code version.
+repeat, the code version and, for a robot from outside the suite, the files it is built from (an inline robot's
+URDF or MJCF and its meshes; a robot plugin's package, model files and meshes): an edited robot reruns its cells.
 """
 
 from __future__ import annotations
@@ -99,6 +100,29 @@ def params_label(params: dict[str, Any]) -> str:
     return "[" + ",".join(f"{k}={params[k]}" for k in sorted(params)) + "]" if params else ""
 
 
+def _robot_version(spec, loaded: dict[str, str]) -> str:
+    """What keys a scene's robot beyond the suite's code: "" for a built-in (its code and data are the suite's),
+    the plugin's origin (distribution, version, digest of its package and model files), or the digest of an
+    inline robot's model and mesh files. Building it here refuses a robot that cannot be built before any cell
+    runs (``loaded`` caches by robot)."""
+    from redbench.robots.inline import RobotSourceError, inline_robot
+    from redbench.robots.registry import ROBOT_NAMES
+    from redbench.robots.source_files import files_digest
+
+    which = repr(spec.robot_source) if spec.robot_source is not None else spec.robot
+    if which not in loaded:
+        if spec.robot_source is not None:
+            try:
+                robot = inline_robot(spec.robot_source)
+            except RobotSourceError as exc:
+                raise MatrixFileError(spec.path, f"robot.{exc.key}", exc.problem) from None
+            loaded[which] = f"inline sha256:{files_digest(robot.source_files)}"
+        else:
+            robot = load_robot(spec.robot)
+            loaded[which] = "" if spec.robot in ROBOT_NAMES else robot.origin
+    return loaded[which]
+
+
 def _margin(table: TableReader, metric: str) -> float:
     """A declared practical margin (SI), in ``[0, MAX_PRACTICAL_MARGINS[metric]]``."""
     value, high = table.get(metric), MAX_PRACTICAL_MARGINS[metric]
@@ -117,21 +141,24 @@ def cell_id_key(cell: Cell) -> tuple:
 
 
 def cell_key(scene_content: bytes, method: str, params: dict[str, Any], repeat: int, version: str,
-             method_version: str = "", timing_repeats: int = 0) -> str:
+             method_version: str = "", timing_repeats: int = 0, robot_version: str = "") -> str:
     """sha256 of (scene file content, method, its fully resolved parameters, repeat, the suite's code
     version, the method's own version: empty for a built-in, distribution and file hash for a
-    plugin; the timed runs asked for), 20 hex digits: changing any of them gives new keys, so stale
-    cells are never reused, and an untimed cell is never taken for a timed one."""
+    plugin; the timed runs asked for; the robot's own files: empty for a built-in, the digest of the files a
+    robot named inline or a robot plugin is built from), 20 hex digits: changing any of them gives new keys, so
+    stale cells are never reused, and an untimed cell is never taken for a timed one."""
     digest = hashlib.sha256()
-    for part in (hashlib.sha256(scene_content).hexdigest(), method, canonical_params(params), str(repeat), version,
-                 method_version, str(timing_repeats)):
+    parts = [hashlib.sha256(scene_content).hexdigest(), method, canonical_params(params), str(repeat), version,
+             method_version, str(timing_repeats)]
+    for part in parts + ([robot_version] if robot_version else []):  # a built-in robot keeps its keys
         digest.update(part.encode())
         digest.update(b"\0")
     return digest.hexdigest()[:20]
 
 
 def _expand_families(group: TableReader, scenes: list[str], scene_cache: dict,
-                     instance_paths: dict[str, tuple[str, int]], draw: bool = True) -> list[str]:
+                     instance_paths: dict[str, tuple[str, int]], draw: bool = True,
+                     robot_keys: dict | None = None, loaded: dict | None = None) -> list[str]:
     """``FAMILY:N`` entries expanded into the names ``FAMILY#0`` … ``FAMILY#N−1`` (``FAMILY:START-END`` into
     ``FAMILY#START`` … ``FAMILY#END``), each instance drawn
     (and its content and defaults put in ``scene_cache``); a family that rejects most of its draws,
@@ -170,6 +197,8 @@ def _expand_families(group: TableReader, scenes: list[str], scene_cache: dict,
             for i in range(start, start + count):
                 spec = instance_scene(family_path, i)
                 scene_cache[spec.name] = (spec.content, spec.method_defaults)
+                if robot_keys is not None:
+                    robot_keys[spec.name] = _robot_version(spec, loaded)
                 instance_paths[spec.name] = (f"{family_path}#{i}", i)
                 out.append(spec.name)
         except RedbenchError as exc:
@@ -289,7 +318,8 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
     scene_cache: dict[Path | str, tuple[bytes, dict]] = {}
     # a family instance's name → ("FAMILY_FILE#i", how workers load it; i)
     instance_paths: dict[str, tuple[str, int]] = {}
-    robots_loaded: set[str] = set()
+    robots_loaded: dict[str, str] = {}
+    robot_keys: dict[Path | str, str] = {}  # scene → what keys its robot beyond the suite's code (_robot_version)
     expanded = 0
     for g, table in enumerate(groups):
         group = top.item("groups", g, table)
@@ -299,7 +329,8 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
         scene_list = group.strings("scenes")
         scene_list = scene_names() if scene_list == ["*"] else scene_list
         series_count = group.integer("series", MAX_FAMILY_INSTANCES, low=0, high=MAX_FAMILY_INSTANCES)
-        scene_list = _expand_families(group, scene_list, scene_cache, instance_paths, draw_instances)
+        scene_list = _expand_families(group, scene_list, scene_cache, instance_paths, draw_instances, robot_keys,
+                                      robots_loaded)
         method_list = group.strings("methods")
         method_list = sorted(sources) if method_list == ["*"] else method_list
         for m in method_list:
@@ -324,9 +355,8 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                     scene_path = resolve_scene_path(scene if not str(scene).endswith(".toml") else path.parent / scene)
                 if scene_path not in scene_cache:
                     spec = read_any_scene(scene_path)
-                    if spec.robot_source is None and spec.robot not in robots_loaded:
-                        load_robot(spec.robot)  # a robot plugin that cannot be built refuses the run, not its cells
-                        robots_loaded.add(spec.robot)
+                    # a robot that cannot be built refuses the run, not its cells; its files key the cells
+                    robot_keys[scene_path] = _robot_version(spec, robots_loaded)
                     scene_cache[scene_path] = (spec.content, spec.method_defaults)
             except RedbenchError as exc:
                 raise group.fail("scenes", str(exc)) from None
@@ -340,7 +370,8 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                     resolved = _resolve_params(params, m, source.cls, defaults.get(m, {}), combo) if source else combo
                     method_version = source.version if source else "unavailable"
                     for r in range(group_repeats):
-                        key = cell_key(content, m, resolved, r, version, method_version, group_timing)
+                        key = cell_key(content, m, resolved, r, version, method_version, group_timing,
+                                       robot_keys.get(scene_path, ""))
                         cell = Cell(scene if instance is not None else scene_path.stem,
                                     str(scene_path) if instance is None else instance_paths[scene][0], m, combo, r,
                                     group_timing, key,

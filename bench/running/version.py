@@ -31,7 +31,8 @@ ROOT = _package_dir("redbench").parent  # the checkout (for git), or site-packag
 @cache
 def code_version() -> str:
     """sha256 (first 16 hex digits) of the suite's source (``*.py``, ``*.urdf`` of the packages
-    ``redbench``, ``redbench.methods`` and ``redbench.robots``), each file named by its package and
+    ``redbench``, ``redbench.methods`` and ``redbench.robots``, and the built-in robots' published limits,
+    ``robots/limits/*.toml``), each file named by its package and
     relative path so a checkout and a wheel of the same source agree: a change of code gives new
     cell keys, so stale results never mix."""
     digest = hashlib.sha256()
@@ -39,7 +40,8 @@ def code_version() -> str:
     for package in CODE_PACKAGES:
         base = _package_dir(package)
         for path in sorted(base.rglob("*")):
-            if path.suffix in CODE_SUFFIXES and "__pycache__" not in path.parts and path not in seen:
+            data = package == "redbench.robots" and path.suffix == ".toml" and path.parent.name == "limits"
+            if (path.suffix in CODE_SUFFIXES or data) and "__pycache__" not in path.parts and path not in seen:
                 seen.add(path)
                 digest.update(f"{package}/{path.relative_to(base).as_posix()}".encode())
                 digest.update(path.read_bytes())

@@ -16,7 +16,8 @@ class DrakeDiffIK(SubSteppedPeer):
     name = "drake-diffik"
     summary = ("Drake's DoDifferentialInverseKinematics on the same URDF: end-effector pose feedback, joint "
                "position and velocity limits (obstacles and H_v not expressed)")
-    requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
+    requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT,
+                            urdf=True)
     departures = (
         "10 ms sub-steps towards interpolated targets (DoDifferentialInverseKinematics is one solve per call): as the "
         "QP IK and pink; at one solve per 100 ms sample S1's error is 0.164 mm instead of 0.0016 mm (the peers "

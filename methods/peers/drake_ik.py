@@ -16,7 +16,8 @@ class DrakeIK(Method):
     summary = ("Drake InverseKinematics per sample, one program per run updated per sample: position (or pose) "
                "constraint at the target, minimum-distance constraint to the scene's obstacles, cost on "
                "|q - q_prev|^2, warm start (H_v not expressed)")
-    requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
+    requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT,
+                            urdf=True)
     departures = (
         "minimum distance 0.2 mm and influence distance 20 mm: the QP IK's d_s and d_i (Drake's examples choose "
         "their own bound; its influence offset defaults to 10 mm beyond the bound, here 19.8 mm so the influence "

@@ -55,7 +55,8 @@ class DrakeDiffIKSystem(SubSteppedPeer):
     name = "drake-diffik-collision"
     summary = ("Drake's DifferentialInverseKinematicsSystem: least-squares Cartesian cost, joint centering, joint "
                "velocity limits and its collision constraint against the scene's obstacles (H_v not expressed)")
-    requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT)
+    requires = Requirements(task_spaces=("xy", "xyz", "pose"), dependencies=("pydrake",), install_hint=PEERS_HINT,
+                            urdf=True)
     departures = (
         "cartesian_qp_weight 1e4 (Drake's default 1): at 1 the posture term pulls S1's end point 12.9 mm off the "
         "path; the same weight on every scene",
