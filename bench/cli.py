@@ -149,8 +149,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if summary.interrupted:
         return 143 if summary.signal == "SIGTERM" else 130
     if summary.crashed:
+        from redbench.running.cell import PLUGIN_CODE
+
+        by_plugin = int(stored["message"].fillna("").str.contains(PLUGIN_CODE, regex=False).sum())
         print(f"redbench: {summary.crashed} cell(s) crashed (a bug in a method or the suite; see the messages "
-              f"in the table above)", file=sys.stderr)
+              f"in the table above)" + (f"; {by_plugin} by an exception in a plugin's own code, its file:line in "
+                                        "the message" if by_plugin else ""), file=sys.stderr)
         return 1
     if summary.ran and summary.failures == summary.ran:
         first = next((r for r in stored.itertuples() if r.status not in ("ok", "skipped")), None)
@@ -283,8 +287,21 @@ def _cmd_perf(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from redbench.reporting.compare import compare, describe
+    from redbench.reporting.compare import compare, compare_methods, describe, describe_methods
 
+    if args.methods:
+        if args.b:
+            raise RedbenchError(f"compare {args.a} {args.b} --methods: give one store with --methods (two methods "
+                                "in it), or two stores without")
+        changes = compare_methods(args.a, *args.methods, threshold=args.threshold, timing=args.timing)
+        print(describe_methods(changes, *args.methods, args.threshold))
+        if args.csv:
+            with writing("the comparison", args.csv, "the store is unchanged"):
+                changes.to_csv(args.csv, index=False, float_format="%.9g")
+        return 1 if args.fail_on_regression and changes.regression.any() else 0
+    if not args.b:
+        raise RedbenchError(f"compare {args.a}: give a second store B, or --methods A B to compare two methods of "
+                            "this one")
     result = compare(args.a, args.b, threshold=args.threshold, timing=args.timing)
     print(describe(result, args.threshold))
     if args.csv:
@@ -396,9 +413,12 @@ def build_parser() -> argparse.ArgumentParser:
     perf.add_argument("--pair-scaling", action="store_true",
                       help="also measure the cost per robot-obstacle pair (Panda with 8 and 32 spheres)")
     perf.set_defaults(func=_cmd_perf)
-    cmp = sub.add_parser("compare", help="compare two results stores cell by cell")
-    cmp.add_argument("a", help="results directory A (before)")
-    cmp.add_argument("b", help="results directory B (after)")
+    cmp = sub.add_parser("compare", help="compare two results stores cell by cell, or two methods of one store "
+                                         "(--methods A B) paired per scene and repeat")
+    cmp.add_argument("a", help="results directory A (before), or the store of --methods")
+    cmp.add_argument("b", nargs="?", help="results directory B (after); none with --methods")
+    cmp.add_argument("--methods", nargs=2, metavar=("A", "B"),
+                     help="two methods (or labels as the report prints them) of one store: B against A")
     cmp.add_argument("--threshold", type=fraction, default=0.05, help="relative change flagged (default 0.05)")
     cmp.add_argument("--timing", action="store_true", help="also compare timing metrics")
     cmp.add_argument("--csv", metavar="FILE", help="write every change to a CSV file")

@@ -20,12 +20,13 @@ from importlib.metadata import entry_points
 from pathlib import Path
 
 from redbench.errors import RedbenchError, UnknownNameError
+from redbench.file_digests import files_digest, tree_files
 from redbench.robots.base import Robot
 from redbench.robots.iiwa import build as build_iiwa
 from redbench.robots.limits import JointLimits, robot_limits
 from redbench.robots.panda import build as build_panda
 from redbench.robots.planar3r import build as build_planar3r
-from redbench.robots.source_files import files_digest, mesh_files, module_files
+from redbench.robots.source_files import mesh_files
 from redbench.robots.ur5_rail import build as build_ur5_rail
 from redbench.robots.window import build as build_window
 
@@ -64,7 +65,7 @@ def plugin_origin(name: str, robot: Robot | None = None) -> str:
     new keys."""
     ep = next(ep for ep in entry_points(group=GROUP) if ep.name == name)
     dist = getattr(ep, "dist", None)
-    files = module_files(ep.module)
+    files = [str(f) for f in tree_files(ep.module)]
     files += [str(dist.locate_file(f)) for f in (dist.files or []) if not str(f).endswith((".pyc", "RECORD"))] \
         if dist else []
     if robot is not None:

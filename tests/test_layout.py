@@ -11,8 +11,8 @@ ROOT = Path(__file__).resolve().parent.parent
 FOLDERS = {"bench": "redbench", "methods": "redbench.methods", "robots": "redbench.robots"}
 
 # room -> rank; a module may import its own room or a room of lower rank
-RANK = {"errors": 0, "arithmetic": 0, "outputs": 0.5, "robots": 1, "problem": 2, "method": 3, "methods": 4,
-        "running": 4, "analysis": 4.5, "reporting": 5, "perf": 5, "cli": 6}
+RANK = {"errors": 0, "arithmetic": 0, "file_digests": 0, "outputs": 0.5, "robots": 1, "problem": 2, "method": 3,
+        "methods": 4, "running": 4, "analysis": 4.5, "reporting": 5, "perf": 5, "cli": 6}
 # what reporting may use of the running room: the store and what is computed from it (the probe's thresholds
 # read its stored record)
 REPORTING_READS = {"redbench.running.store", "redbench.running.metrics", "redbench.running.export",

@@ -139,3 +139,36 @@ def test_committed_paper_results_are_reproduced(tmp_path):
     for number in set(old) - {"6"}:
         assert new[number] == old[number], number
     assert "(200 corrections in 200 samples)" in new["6"][0] and "0.1 mm: 0 corrections in 200 samples" in new["6"][0]
+
+
+def test_compare_two_methods_of_one_store_pairs_them_per_scene(tmp_path):
+    """gpm and qp with the same trajectory on two scenes tie on every metric; qp's max joint speed planted at
+    twice gpm's on paper-s1 and half on paper-s2: one worse, one better, median B − A = (x1 − x2/2) / 2 with x
+    gpm's values (by hand), and the worse pair is named."""
+    import numpy as np
+
+    from tests.synthetic import make_series, write_store
+
+    ramp = np.linspace(0, 1, 11)[:, None] * np.array([[0.1, 0.2, 0.3]])
+    store = write_store(tmp_path / "s", [(scene, method, {}, make_series(ramp * k), "ok")
+                                         for scene, k in (("paper-s1", 1.0), ("paper-s2", 2.0))
+                                         for method in ("gpm", "qp")])
+    plant_regression(store, "paper-s1", "qp", "max_joint_speed", 2.0)
+    plant_regression(store, "paper-s2", "qp", "max_joint_speed", 0.5)
+    from redbench.reporting.compare import compare_methods, describe_methods
+
+    changes = compare_methods(store, "gpm", "qp")
+    error = changes[changes.metric == "max_joint_speed"].set_index("scene")
+    assert list(error.regression) == [True, False] and list(error.better) == [False, True]
+    x1, x2 = error.a["paper-s1"], error.a["paper-s2"]
+    assert x1 > 0 and x2 > 0
+    others = changes[changes.metric != "max_joint_speed"]
+    assert not others.regression.any() and not others.better.fillna(False).astype(bool).any()
+    text = describe_methods(changes, "gpm", "qp", 0.05)
+    row = next(line for line in text.splitlines() if line.split()[:1] == ["max_joint_speed"])
+    assert row.split()[1:5] == ["2", "1", "1", "0"]
+    assert float(row.split()[5]) == pytest.approx((x1 - x2 / 2) / 2, rel=1e-3)
+    assert "B worse: paper-s1#0 max_joint_speed" in text
+    assert main(["compare", str(store), "--methods", "gpm", "qp", "--fail-on-regression"]) == 1
+    assert main(["compare", str(store), "--methods", "gpm", "nope"]) == 2
+    assert main(["compare", str(store)]) == 2

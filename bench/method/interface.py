@@ -130,6 +130,17 @@ class Method(ABC):
     params: ClassVar[tuple[Param, ...]] = ()
     requires: ClassVar[Requirements] = Requirements()
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A class whose ``Param`` default fails its own declaration (type, range, choices) is refused where it
+        is defined, naming the class and the parameter (not later, blamed on a matrix key)."""
+        super().__init_subclass__(**kwargs)
+        for spec in cls.params:
+            try:
+                spec.validate(cls.name or cls.__qualname__, spec.default)
+            except ParameterError as exc:
+                raise ParameterError(f"class {cls.__name__} (module {cls.__module__}): the default of parameter "
+                                     f"{spec.name!r} fails its own declaration: {exc}") from None
+
     def __init__(self, **params: Any):
         known = {p.name: p for p in self.params}
         unknown = sorted(set(params) - set(known))

@@ -7,7 +7,6 @@ import of the others.
 
 from __future__ import annotations
 
-import hashlib
 import importlib.util
 import inspect
 import sys
@@ -17,12 +16,27 @@ from pathlib import Path
 from typing import NamedTuple
 
 from redbench.errors import RedbenchError, UnknownNameError
+from redbench.file_digests import files_digest, tree_files
 from redbench.method.interface import Method
 
 GROUP = "redbench.methods"
 BUILTIN_MODULE_PREFIX = "redbench.methods."
 # installed plugins refused at discovery (a built-in's name), "NAME from DIST" → the one-line reason
 REFUSED: dict[str, str] = {}
+# classes loaded from plugin files in this process (load_plugin_file): name → class, found by get_method too
+LOADED_FROM_FILES: dict[str, type[Method]] = {}
+
+
+def shown_path(path: str | Path) -> str:
+    """A plugin's path as people read it: relative to the working folder where it lies under it, else as given
+    resolved (never a machine's absolute path for a file of the checkout)."""
+    import os
+
+    resolved = Path(path).resolve()
+    try:
+        return os.path.relpath(resolved) if resolved.is_relative_to(Path.cwd()) else str(resolved)
+    except ValueError:
+        return str(resolved)
 
 
 class MethodSource(NamedTuple):
@@ -44,31 +58,9 @@ class MethodSource(NamedTuple):
 
 
 def _files_digest(files: Iterable[Path]) -> str:
-    """sha256 over the sorted (path, content) of ``files`` (16 hex digits): any edit to any of them, a file
+    """``sha256:`` and :func:`~redbench.file_digests.files_digest` of ``files``: any edit to any of them, a file
     added or removed, gives another digest."""
-    digest = hashlib.sha256()
-    for path in sorted({Path(f).resolve() for f in files}):
-        try:
-            content = path.read_bytes()
-        except OSError:
-            content = b"<unreadable>"
-        digest.update(str(path).encode() + b"\0" + hashlib.sha256(content).digest())
-    return "sha256:" + digest.hexdigest()[:16]
-
-
-def _tree_files(module_name: str) -> list[Path]:
-    """The files of a top-level module: every file under a package's folders (but ``__pycache__``), or the
-    module's own file."""
-    try:
-        spec = importlib.util.find_spec(module_name)
-    except (ImportError, ValueError):
-        return []
-    if spec is None:
-        return []
-    if spec.submodule_search_locations:
-        return [f for folder in spec.submodule_search_locations for f in Path(folder).rglob("*")
-                if f.is_file() and "__pycache__" not in f.parts]
-    return [Path(spec.origin)] if spec.origin and Path(spec.origin).is_file() else []
+    return "sha256:" + (files_digest(files) or "no files")
 
 
 def distribution_code_files(dist, cls: type) -> list[Path]:
@@ -86,7 +78,7 @@ def distribution_code_files(dist, cls: type) -> list[Path]:
     if dist is not None:
         tops |= {line.strip() for line in (dist.read_text("top_level.txt") or "").splitlines() if line.strip()}
     for top in sorted(tops):
-        files += _tree_files(top)
+        files += tree_files(top)
     return files
 
 
@@ -101,6 +93,31 @@ def _local_module_files(folder: Path) -> list[Path]:
         if path and folder in Path(path).resolve().parents:
             files.append(Path(path))
     return files
+
+
+def statically_imported_files(plugin: Path) -> list[Path]:
+    """The modules beside ``plugin`` that its source imports anywhere (inside functions too, read from the
+    source, not from what has been imported so far), and theirs in turn: a helper imported only inside
+    ``step()`` keys the cells as one imported at the top does."""
+    import ast
+
+    folder, seen, todo = plugin.resolve().parent, set(), [plugin.resolve()]
+    while todo:
+        path = todo.pop()
+        if path in seen or not path.is_file():
+            continue
+        seen.add(path)
+        try:
+            tree = ast.parse(path.read_text())
+        except (SyntaxError, UnicodeDecodeError, OSError):
+            continue
+        for node in ast.walk(tree):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module] if isinstance(node, ast.ImportFrom) and node.module and not node.level else []
+            for name in names:
+                top = folder / name.split(".")[0]
+                todo += [top.with_suffix(".py")] + (sorted(top.rglob("*.py")) if top.is_dir() else [])
+    return sorted(seen - {plugin.resolve()})
 
 
 def _is_builtin(ep) -> bool:
@@ -180,10 +197,12 @@ def load_plugin_file(path: str | Path) -> dict[str, type[Method]]:
     finally:
         if folder in sys.path:
             sys.path.remove(folder)
+        sys.path.append(folder)  # a helper imported later, inside step(), is found too (after everything else)
     found = {cls.name: cls for _, cls in inspect.getmembers(module, inspect.isclass)
              if issubclass(cls, Method) and cls is not Method and cls.__module__ == module_name and cls.name}
     if not found:
         raise RedbenchError(f"plugin file {path} defines no Method subclass with a name")
+    LOADED_FROM_FILES.update(found)
     return found
 
 
@@ -206,16 +225,20 @@ def method_sources(plugin_files: Iterable[str | Path] = ()) -> tuple[dict[str, M
     sources, unavailable = discover_sources()
     for plugin in plugin_files:
         found = load_plugin_file(plugin)
-        digest = _files_digest([Path(plugin), *_local_module_files(Path(plugin).parent)])
+        digest = _files_digest([Path(plugin), *_local_module_files(Path(plugin).parent),
+                                *statically_imported_files(Path(plugin))])
         for name, cls in found.items():
-            _claim(sources, unavailable, name, MethodSource(cls, f"file {Path(plugin).resolve()}", digest))
+            _claim(sources, unavailable, name, MethodSource(cls, f"file {shown_path(plugin)}", digest))
     return sources, unavailable
 
 
 def get_method(name: str, plugins: dict[str, type[Method]] | None = None) -> type[Method]:
-    """The method class registered as ``name`` (entry points, then ``plugins`` from
-    ``load_plugin_file``); a plugin name that an installed method has is an error."""
+    """The method class registered as ``name`` (entry points, then ``plugins`` from ``load_plugin_file``;
+    without ``plugins``, any class ``load_plugin_file`` loaded in this process); a plugin name that an installed
+    method has is an error."""
     sources, unavailable = discover_sources()
+    if plugins is None and name not in sources and name not in unavailable and name in LOADED_FROM_FILES:
+        return LOADED_FROM_FILES[name]  # loaded by path in this process, named by no installed method
     for plugin_name, cls in (plugins or {}).items():
         _claim(sources, unavailable, plugin_name, MethodSource(cls, f"plugin {cls.__module__}", ""))
     if name in sources:

@@ -22,10 +22,13 @@ import pinocchio as pin
 
 from redbench.errors import MethodFailure, RedbenchError
 from redbench.problem.fingerprint import changed_parts, problem_fingerprint
+from redbench.running.author_frames import author_frames
 from redbench.running.matrix import Cell
 from redbench.running.metrics import Series, compute_metrics
 from redbench.running.robustness import perturbation, probe_record
 from redbench.running.timed_on import timed_on
+
+PLUGIN_CODE = "in plugin code at"  # marks a crashed cell's message: raised in a plugin's own files (file:line)
 
 
 class CellTimeout(RedbenchError):
@@ -201,7 +204,7 @@ def _nominal(cell: Cell, timeout: float | None, deadline: float | None, start: f
     """The cell's own runs: ``(result, (reference, make, q) or None)``, the second what the probe needs."""
     wall = lambda: time.monotonic() - start  # noqa: E731
     failed = lambda message: CellResult(cell.key, "failed", message, None, None, wall())  # noqa: E731
-    probe_inputs = None
+    probe_inputs, cls = None, None
     try:
         reference, pristine = reference_problem(cell)
         params = cell.resolved_params or {**reference.method_defaults(cell.method), **cell.params}
@@ -236,9 +239,15 @@ def _nominal(cell: Cell, timeout: float | None, deadline: float | None, start: f
                 (reference, make, trajectory.q))
     except CellTimeout as exc:
         return CellResult(cell.key, "timeout", f"{exc} (limit {timeout:g} s)", None, None, wall()), None
-    except (MethodFailure, RedbenchError, ValueError, np.linalg.LinAlgError) as exc:
+    except (MethodFailure, RedbenchError) as exc:  # the method's declared failure, or the suite's refusal
         return failed(f"{type(exc).__name__}: {exc}"), probe_inputs
-    except Exception as exc:  # a bug in a method: a crashed cell, never a crashed run
+    except Exception as exc:  # a bug: a crashed cell, never a crashed run
+        mine = author_frames(exc, cls, cell.plugins)
+        if mine:  # raised in a plugin's own code: the author's line, counted apart by the run
+            return CellResult(cell.key, "crashed", f"{type(exc).__name__}: {exc} | {PLUGIN_CODE} {mine}", None,
+                              None, wall()), None
+        if isinstance(exc, (ValueError, np.linalg.LinAlgError)):  # a built-in's numerical failure
+            return failed(f"{type(exc).__name__}: {exc}"), probe_inputs
         last = traceback.format_exc().strip().splitlines()[-3:]
         return CellResult(cell.key, "crashed", f"{type(exc).__name__}: {exc} | {' / '.join(last)}", None, None,
                           wall()), None

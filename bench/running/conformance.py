@@ -25,6 +25,7 @@ import signal
 import sys
 import threading
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -77,7 +78,12 @@ def _import_class(module: str, qualname: str, source: str | None):
         spec = importlib.util.spec_from_file_location(module, source)
         obj = importlib.util.module_from_spec(spec)
         sys.modules[module] = obj
-        spec.loader.exec_module(obj)
+        folder = str(Path(source).resolve().parent)
+        sys.path.insert(0, folder)  # its sibling helpers import as they did where it was loaded (load_plugin_file)
+        try:
+            spec.loader.exec_module(obj)
+        finally:
+            sys.path.remove(folder)
     for part in qualname.split("."):
         obj = getattr(obj, part)
     return obj
@@ -162,16 +168,23 @@ def check_method(make: Callable[[], Method], problem, *, tracking_tolerance: flo
     return first
 
 
-def check_method_everywhere(make: Callable[[], Method], **options) -> dict[str, Trajectory]:
+def check_method_everywhere(make: Callable[..., Method], **options) -> dict[str, Trajectory]:
     """``check_method`` on every built-in scene the method declares it can run; returns the
-    trajectories by scene name (an AssertionError if it can run none)."""
+    trajectories by scene name (an AssertionError if it can run none). ``make()`` gives one configuration
+    for every scene; ``make(problem)`` one per scene (gains for a scene in mm and one in m, say
+    ``make_method(NAME, problem)``, which applies the scene's ``[methods.NAME]``)."""
     from redbench.problem.catalog import load_problem
     from redbench.problem.scene import scene_names
 
+    positional = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    parameters = inspect.signature(make).parameters.values()
+    per_scene = not inspect.isclass(make) and any(  # make(problem): one required positional parameter
+        p.kind in positional and p.default is inspect.Parameter.empty for p in parameters)
     done = {}
     for name in scene_names():
         problem = load_problem(name)
-        if type(make()).cannot_run(problem) is None:
-            done[name] = check_method(make, problem, **options)
+        made = (lambda problem=problem: make(problem)) if per_scene else make
+        if type(made()).cannot_run(problem) is None:
+            done[name] = check_method(made, problem, **options)
     assert done, "the method declares it cannot run any built-in scene"
     return done

@@ -82,6 +82,15 @@ def export(directory: str | Path, csv: str | Path | None = None, parquet: str | 
     return frame
 
 
+def _shown_message(message: str, width: int = 70) -> str:
+    """A cell's message cut to ``width``; one raised in a plugin's own code keeps its file:line whole (the
+    exception's text is what gets cut)."""
+    head, marker, where = message.partition(" | in plugin code at ")
+    if not marker:
+        return message[:width]
+    return f"{head[:max(48, width - len(where) - 4)]} at {where}"
+
+
 def summary_table(frame: pd.DataFrame) -> str:
     """A terminal table per scene (a scene family's instances pooled: medians over them): median over
     repeats of the main metrics, failures by status."""
@@ -96,7 +105,7 @@ def summary_table(frame: pd.DataFrame) -> str:
             label = cell_label(method, params)
             ok = cells[cells.status == "ok"]
             if ok.empty:
-                lines.append(f"  {label[:34]:<34} {cells.status.iloc[0]:<8} {cells.message.iloc[0][:70]}")
+                lines.append(f"  {label[:34]:<34} {cells.status.iloc[0]:<8} {_shown_message(cells.message.iloc[0])}")
                 continue
             status = "ok" if len(ok) == len(cells) else f"{len(ok)}/{len(cells)}"
             med = ok[list(METRIC_COLUMNS)].median(numeric_only=True)

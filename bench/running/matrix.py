@@ -105,9 +105,9 @@ def _robot_version(spec, loaded: dict[str, str]) -> str:
     the plugin's origin (distribution, version, digest of its package and model files), or the digest of an
     inline robot's model and mesh files. Building it here refuses a robot that cannot be built before any cell
     runs (``loaded`` caches by robot)."""
+    from redbench.file_digests import files_digest
     from redbench.robots.inline import RobotSourceError, inline_robot
     from redbench.robots.registry import ROBOT_NAMES
-    from redbench.robots.source_files import files_digest
 
     which = repr(spec.robot_source) if spec.robot_source is not None else spec.robot
     if which not in loaded:
