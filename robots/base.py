@@ -17,6 +17,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -168,10 +169,20 @@ class Robot:
     limits: object = None  # JointLimits (robots/limits.py): published velocity, acceleration, jerk maxima
     origin: str = ""  # a robot plugin's distribution, version and code digest (keys its cells); "" for the suite's
     source_files: tuple[str, ...] = ()  # files it is built from beyond the suite's code (robots/source_files.py)
+    continuous_joints: tuple[str, ...] = ()  # the URDF's continuous joints, read as revolute (robots/urdf_joints.py)
 
     def __post_init__(self) -> None:
         self.task_frame_id = self.model.getFrameId(self.task_frame)
         self.data = self.model.createData()
+
+    def urdf_text(self) -> str:
+        """The URDF the model was built from, as it was read: continuous joints made revolute within ±2π
+        (:func:`~redbench.robots.urdf_joints.continuous_as_revolute`), so a peer that parses it sees the same
+        joints and limits as Pinocchio."""
+        from redbench.robots.urdf_joints import continuous_as_revolute
+
+        text = Path(self.urdf_path).read_text()
+        return continuous_as_revolute(text) if self.continuous_joints else text
 
     def private_copy(self) -> Robot:
         """A copy that shares nothing another holder could change: the Pinocchio model copied,

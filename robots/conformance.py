@@ -76,7 +76,7 @@ def _fk(robot: Robot, configurations: np.ndarray) -> list[str]:
         return []
     mjcf = str(path).lower().endswith((".xml", ".mjcf"))
     try:
-        fresh = pin.buildModelFromMJCF(str(path)) if mjcf else pin.buildModelFromUrdf(str(path))
+        fresh = pin.buildModelFromMJCF(str(path)) if mjcf else pin.buildModelFromXML(robot.urdf_text())
     except (RuntimeError, ValueError, OSError):
         return [f"its {'MJCF' if mjcf else 'URDF'} file {path} does not load in Pinocchio"]
     names = [fresh.names[j] for j in range(1, fresh.njoints)]

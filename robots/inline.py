@@ -23,6 +23,7 @@ from redbench.robots.base import Robot
 from redbench.robots.capsule_fit import capsules_from_meshes
 from redbench.robots.limits import JointLimits
 from redbench.robots.source_files import mesh_files
+from redbench.robots.urdf_joints import continuous_as_revolute, continuous_joints
 
 DEFAULT_CAPSULE_MARGIN_M = 0.002
 
@@ -55,17 +56,23 @@ class RobotSource:
 
 
 def _load(source: RobotSource) -> tuple[pin.Model, pin.GeometryModel, str]:
-    """The full model, its collision geometry and the file it came from."""
+    """The full model, its collision geometry and the file it came from; a URDF's continuous joints read as
+    revolute ones within ±2π (:mod:`redbench.robots.urdf_joints`)."""
     if source.erd is not None:
         import example_robot_data
 
         loaded = example_robot_data.load(source.erd)
-        return loaded.model, loaded.collision_model, str(loaded.urdf)
-    if source.urdf is not None:
+        path = str(loaded.urdf)
+        if not continuous_joints(Path(path).read_text()):
+            return loaded.model, loaded.collision_model, path
+        dirs = [str(d) for d in Path(path).resolve().parents]  # its package:// paths resolve under its share/
+    elif source.urdf is not None:
         path = str(source.urdf)
-        model = pin.buildModelFromUrdf(path)
         dirs = [str(d) for d in source.package_dirs] or [str(Path(path).parent)]
-        return model, pin.buildGeomFromUrdf(model, path, pin.GeometryType.COLLISION, package_dirs=dirs), path
+    if source.erd is not None or source.urdf is not None:
+        text = continuous_as_revolute(Path(path).read_text())
+        model = pin.buildModelFromXML(text)
+        return model, pin.buildGeomFromUrdfString(model, text, pin.GeometryType.COLLISION, package_dirs=dirs), path
     path = str(source.mjcf)
     model = pin.buildModelFromMJCF(path)
     return model, pin.buildGeomFromMJCF(model, path, pin.GeometryType.COLLISION), path
@@ -88,7 +95,8 @@ def build_inline(source: RobotSource) -> Robot:
     return Robot(name=source.name, model=model, collision_model=geometry, task_frame=source.task_frame,
                  task_spaces=source.task_spaces, self_motion_joints=dict(source.self_motion), manifolds={},
                  planar=False, draw_frames=(*joints, source.task_frame), urdf_path=path,
-                 package_dirs=tuple(str(d) for d in source.package_dirs), source_files=files)
+                 package_dirs=tuple(str(d) for d in source.package_dirs), source_files=files,
+                 continuous_joints=continuous_joints(Path(path).read_text()) if path.endswith(".urdf") else ())
 
 
 class RobotSourceError(Exception):

@@ -126,6 +126,11 @@ def _check_declared(robot: Robot, label: str) -> None:
     """A plugin robot's task frame, task spaces and self-motion joints exist in its model (else the first cell
     would crash on them); raises :class:`RedbenchError` naming the plugin, the bad name and the valid ones."""
     model = robot.model
+    if model.nq != model.nv:
+        two = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq != model.joints[j].nv]
+        raise RedbenchError(f"{label}: joints {', '.join(two)} have more configuration coordinates than degrees of "
+                            "freedom (a URDF continuous joint in Pinocchio); build the model from "
+                            "redbench.robots.urdf_joints.continuous_as_revolute(text) and set continuous_joints")
     if not model.existFrame(robot.task_frame):
         frames = ", ".join(f.name for f in model.frames if f.name != "universe")
         raise RedbenchError(f"{label}: task frame {robot.task_frame!r} is not a frame of its model; frames: {frames}")

@@ -171,3 +171,69 @@ def test_a_malformed_robot_table_names_the_file_and_the_key(tmp_path, table, key
         redbench.load_problem(path)
     message = str(caught.value)
     assert key in message and "scene.toml" in message and "\n" not in message
+
+
+def _urdf_chain_fk(urdf_text: str, tip_link: str, angles: dict[str, float]) -> np.ndarray:
+    """FK by hand from the URDF's own numbers: from the tip link up to the root, each joint's ``origin``
+    (xyz, then roll-pitch-yaw as Rz(y) Ry(p) Rx(r)) times a rotation by its angle about its ``axis``
+    (Rodrigues); a fixed joint is its origin alone. Returns the tip link's origin in the world (m)."""
+    import xml.etree.ElementTree as ET
+
+    def rot(axis, angle):
+        k = np.asarray(axis, float) / np.linalg.norm(axis)
+        K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
+
+    root = ET.fromstring(urdf_text)
+    by_child = {j.find("child").get("link"): j for j in root.findall("joint")}  # not a transmission's <joint>
+    transforms, link = [], tip_link
+    while link in by_child:
+        joint = by_child[link]
+        origin = joint.find("origin")
+        xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+        r, p, y = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+        T = np.eye(4)
+        T[:3, :3] = rot([0, 0, 1], y) @ rot([0, 1, 0], p) @ rot([1, 0, 0], r)
+        T[:3, 3] = xyz
+        if joint.get("type") in ("revolute", "continuous"):
+            element = joint.find("axis")  # URDF's default axis is x
+            axis = [float(v) for v in (element.get("xyz") if element is not None else "1 0 0").split()]
+            M = np.eye(4)
+            M[:3, :3] = rot(axis, angles[joint.get("name")])
+            T = T @ M
+        transforms.append(T)
+        link = joint.find("parent").get("link")
+    world = np.eye(4)
+    for T in reversed(transforms):
+        world = world @ T
+    return world[:3, 3]
+
+
+def test_jaco2s_continuous_joints_are_revolute_within_two_pi_and_its_fk_matches_the_urdf_by_hand():
+    """Kinova's Jaco2 (example-robot-data ``kinova``) has three continuous joints, which Pinocchio gives nq = 2
+    each: named inline it is a 6-joint arm (nq = nv = 6), each continuous joint revolute within ±2π with its
+    URDF velocity limit kept; its task frame's FK equals the URDF chain composed by hand at 20 random
+    configurations, and every method and peer tracks its path (the spatial matrix)."""
+    from pathlib import Path
+
+    from redbench.robots.urdf_joints import CONTINUOUS_RANGE_RAD
+
+    problem = redbench.load_problem("jaco2-reach")
+    robot = problem.robot
+    assert robot.nq == robot.model.nv == 6 and len(problem.q0) == 6
+    assert robot.continuous_joints == ("j2s6s200_joint_1", "j2s6s200_joint_4", "j2s6s200_joint_6")
+    for name in robot.continuous_joints:
+        i = robot.joint_names.index(name)
+        assert robot.q_lower[i] == -CONTINUOUS_RANGE_RAD and robot.q_upper[i] == CONTINUOUS_RANGE_RAD
+    text = Path(robot.urdf_path).read_text()
+    assert 'type="continuous"' in text  # the file is untouched; only the suite's reading of it changes
+    assert problem.limits.velocity is not None and np.all(problem.limits.velocity > 0)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q = rng.uniform(robot.q_lower, robot.q_upper)
+        by_hand = _urdf_chain_fk(text, robot.task_frame, dict(zip(robot.joint_names, q)))
+        np.testing.assert_allclose(robot.frame_placement(q).translation, by_hand, atol=1e-12)
+    trajectory = redbench.simulate(problem, redbench.make_method("stepwise", problem))
+    points = np.array([robot.frame_placement(q).translation for q in trajectory.q])
+    assert trajectory.q.shape == (101, 6)
+    assert np.linalg.norm(points - problem.samples.points, axis=1).max() < 1e-6

@@ -294,7 +294,8 @@ def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
     committed = committed_csv("results/spatial/cells.csv")
     committed = committed[committed.method == "stepwise"].reset_index(drop=True)
     fresh = pd.read_csv(tmp_path / "cells.csv")
-    assert len(fresh) == len(committed) == 11  # 5 scenes × (analytic, numeric) + xarm7-reach (numeric only)
+    # 5 scenes × (analytic, numeric) + xarm7-reach and jaco2-reach (numeric only)
+    assert len(fresh) == len(committed) == 12
     assert_same_non_timing(fresh, committed)
     md, _ = build_report(tmp_path / "out")
     text = md.read_text()

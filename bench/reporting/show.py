@@ -31,6 +31,8 @@ def describe(problem: Problem) -> str:
         f"robot      {robot.name} ({robot.nq} joints: {', '.join(robot.joint_names)}), task {s.task_space}, "
         f"frame {robot.task_frame}",
         _self_motion_line(robot, s.task_space),
+        *([f"continuous {', '.join(robot.continuous_joints)}: read as revolute within ±2π rad"]
+          if robot.continuous_joints else []),
         "q0         " + ", ".join(f"{n}={v:.6g}" for n, v in zip(robot.joint_names, problem.q0)),
         f"task point {fmt(robot.task_point(problem.q0)[:dims])} {u} at q0",
         "obstacles:",

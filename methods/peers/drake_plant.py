@@ -15,11 +15,10 @@ def _add_kinematic_urdf(plant, robot) -> None:
     link, which Drake takes as its own world) and every joint the Pinocchio
     model does not have (the Panda's fingers) made fixed."""
     import re
-    from pathlib import Path
 
     from pydrake.multibody.parsing import Parser
 
-    text = Path(robot.urdf_path).read_text()
+    text = robot.urdf_text()  # continuous joints as the suite reads them: revolute within ±2π
     text = re.sub(r"<visual\b.*?</visual>|<collision\b.*?</collision>|<mimic[^>]*/>", "", text, flags=re.S)
     for name in re.findall(r'<joint\s+name="([^"]+)"\s+type="(?:prismatic|revolute|continuous)"', text):
         if name not in robot.joint_names:
