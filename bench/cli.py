@@ -137,6 +137,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     if args.scheduler:
         check_scheduler_address(args.scheduler, args.executor)
+    if args.verbose:  # the workers inherit it (running.library_logs)
+        os.environ["REDBENCH_VERBOSE"] = "1"
     matrix = load_matrix(args.matrix, only=args.only, extra_plugins=tuple(args.plugin or ()))
     out = Path(args.out) if args.out else Path("results") / matrix.name
     print(f"matrix {matrix.name}: {len(matrix.cells)} cells -> {out}/results.sqlite", file=sys.stderr)
@@ -363,6 +365,9 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a benchmark matrix into a results store")
     run.add_argument("matrix", help="matrix name (bench/matrices/) or path to a matrix TOML file")
     run.add_argument("--out", metavar="DIR", help="results directory (default results/<matrix name>/)")
+    run.add_argument("--verbose", action="store_true",
+                     help="also print what the libraries log (Drake, toppra); without it each cell counts their "
+                          "warnings (library_log_warnings in its diagnostics)")
     run.add_argument("--workers", type=positive_int, default=1,
                      help="worker processes (default 1; capped at the processors available)")
     run.add_argument("--executor", choices=("local", "inline", "dask"), default="local",

@@ -75,6 +75,8 @@ def test_an_exception_in_plugin_code_is_a_crashed_cell_at_the_authors_line(tmp_p
     assert "my_method.py:16 in step; helper.py:5 in combine" in row
     gpm = next(line for line in proc.stdout.splitlines() if line.strip().startswith("gpm"))
     assert gpm.split()[1] == "ok"  # a built-in's cell beside it is untouched
+    # the terminal table's collided column: paper-s1's GPM run dips below zero clearance (-3.8 mm): 1 of 1 cells
+    assert float(gpm.split()[3]) < 0 and gpm.split()[4] == "1/1"
 
 
 def test_a_helper_imported_inside_step_keys_the_cells(tmp_path):

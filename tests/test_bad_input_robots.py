@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.test_bad_input_cli import one_line_error
 from tests.test_inline_robots import TWO_LINK_URDF, _scene
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,16 +64,6 @@ def redbench(*args: str, cwd: Path | None = None, path: Path | None = None) -> s
     env = {**os.environ, **({"PYTHONPATH": str(path)} if path else {})}
     return subprocess.run([sys.executable, "-m", "redbench.cli", *args], capture_output=True, text=True, timeout=300,
                           cwd=cwd, env=env)
-
-
-def one_line_error(proc: subprocess.CompletedProcess, *fragments: str) -> str:
-    assert proc.returncode == 2, (proc.returncode, proc.stderr)
-    assert "Traceback" not in proc.stderr, proc.stderr
-    errors = [line for line in proc.stderr.splitlines() if "error" in line]
-    assert len(errors) == 1, proc.stderr
-    for fragment in fragments:
-        assert fragment in errors[0], errors[0]
-    return errors[0]
 
 
 @pytest.mark.parametrize("name, fragments", [
@@ -290,3 +281,23 @@ def test_an_mjcf_robot_is_skipped_by_the_drake_peers_with_the_reason_and_tracked
     for peer in ("drake-diffik", "drake-diffik-collision", "drake-ik"):
         assert "skipped" in rows[peer] and "reads the robot's URDF" in rows[peer]
     assert rows["qp"].split()[1] == "ok"
+
+
+def test_drakes_log_is_counted_per_cell_and_kept_off_the_terminal_unless_verbose(tmp_path):
+    """Drake's URDF parser warns about the Jaco2's actuator elements: without --verbose not a line of it on the
+    terminal, the count in the cell's diagnostics; with --verbose the lines are there."""
+    pytest.importorskip("pydrake")
+    import json
+    import sqlite3
+
+    matrix = tmp_path / "m.toml"
+    matrix.write_text('name = "m"\n[[groups]]\nscenes = ["jaco2-reach"]\nmethods = ["drake-diffik"]\n'
+                      '[groups.params.drake-diffik]\nsubstep = [1.0]\n')
+    quiet = redbench("run", str(matrix), "--out", str(tmp_path / "quiet"))
+    assert quiet.returncode == 0, quiet.stderr
+    assert "WARNING" not in quiet.stderr and ":drake:" not in quiet.stderr
+    with sqlite3.connect(tmp_path / "quiet" / "results.sqlite") as conn:
+        (diagnostics,) = conn.execute("SELECT diagnostics FROM cells").fetchone()
+    assert json.loads(diagnostics)["library_log_warnings"] >= 1
+    loud = redbench("run", str(matrix), "--out", str(tmp_path / "loud"), "--verbose")
+    assert loud.returncode == 0 and "WARNING:drake:" in loud.stderr

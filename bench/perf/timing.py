@@ -14,6 +14,7 @@ write cost per sample.
 from __future__ import annotations
 
 import json
+import math
 import tempfile
 import time
 from dataclasses import asdict, dataclass, field, replace
@@ -208,14 +209,17 @@ def describe(figures: SceneFigures) -> str:
     lines = [f"{figures.scene}: {figures.samples} samples, {figures.pairs} robot-obstacle pairs",
              f"  {'method':<18} {'wall us':>8} {'p90 us':>8} {'cpu us':>8} {'floor us':>9} {'floor cpu':>9} "
              f"{'/floor':>7} {'/f cpu':>7}  floor"]
-    nan = float("nan")
+    def cell(value, width: int, digits: int) -> str:  # "–" where there is no number (no floor), never "nan"
+        return f"{value:{width}.{digits}f}" if value is not None and math.isfinite(value) else f"{'–':>{width}}"
+
     for name, timed in figures.methods.items():
         floor = figures.floors.get(name)
-        wall = figures.ratios.get(f"{name} / floor", nan)
-        cpu = figures.ratios.get(f"{name} / floor (cpu)", nan)
+        wall = figures.ratios.get(f"{name} / floor")
+        cpu = figures.ratios.get(f"{name} / floor (cpu)")
         lines.append(f"  {name:<18} {timed.median_us:8.1f} {timed.p90_us:8.1f} {timed.cpu_median_us:8.1f} "
-                     f"{floor.median_us if floor else nan:9.1f} {floor.cpu_median_us if floor else nan:9.1f} "
-                     f"{wall:7.2f} {cpu:7.2f}  {figures.floor_notes.get(name, '')}")
+                     f"{cell(floor.median_us if floor else None, 9, 1)} "
+                     f"{cell(floor.cpu_median_us if floor else None, 9, 1)} "
+                     f"{cell(wall, 7, 2)} {cell(cpu, 7, 2)}  {figures.floor_notes.get(name, '')}")
     for key, value in figures.ratios.items():
         if "/ floor" not in key:
             lines.append(f"  {key}: {value:.2f}")

@@ -23,6 +23,7 @@ import pinocchio as pin
 from redbench.errors import MethodFailure, RedbenchError
 from redbench.problem.fingerprint import changed_parts, problem_fingerprint
 from redbench.running.author_frames import author_frames
+from redbench.running.library_logs import LibraryLogCount, quiet_library_logs
 from redbench.running.matrix import Cell
 from redbench.running.metrics import Series, compute_metrics
 from redbench.running.robustness import perturbation, probe_record
@@ -191,6 +192,7 @@ def run_cell(cell: Cell, timeout: float | None = None) -> CellResult:
     knife-edge."""
     start = time.monotonic()
     deadline = start + timeout if timeout else None
+    quiet_library_logs()
     result, probe_inputs = _nominal(cell, timeout, deadline, start)
     if probe_inputs is not None and result.status in ("ok", "failed"):
         reference, make, q = probe_inputs
@@ -217,14 +219,21 @@ def _nominal(cell: Cell, timeout: float | None, deadline: float | None, start: f
         probe_inputs = (reference, make, None)
         timed = []
         trajectory = None
+        logged = LibraryLogCount()  # the libraries' warnings during the first run (the result's), counted
         for run in range(1 + cell.timing_repeats):
             handed = reference.private_copy()
-            again = _simulate_with_deadline(handed, method if run == 0 else make(), deadline)
+            if run == 0:
+                with logged:
+                    again = _simulate_with_deadline(handed, method, deadline)
+            else:
+                again = _simulate_with_deadline(handed, make(), deadline)
             changed = changed_parts(pristine, problem_fingerprint(handed))
             if changed:
                 return failed(f"the method changed the problem it was handed: {', '.join(changed)}"), None
             if trajectory is None:
                 trajectory, diagnostics = again, _diagnostics(method)
+                if logged.count:
+                    diagnostics["library_log_warnings"] = float(logged.count)
                 continue
             if not np.array_equal(again.q, trajectory.q):
                 return failed("non-deterministic: a timing repeat gave other configurations"), None

@@ -99,8 +99,8 @@ def summary_table(frame: pd.DataFrame) -> str:
     for scene, group in frame.groupby("family", sort=True):
         instances = group.scene.nunique()
         lines.append(f"\n{scene}" + (f" ({instances} instances, medians over them)" if instances > 1 else ""))
-        lines.append(f"  {'method':<34} {'status':<8} {'max err mm':>11} {'min clear mm':>13} {'vel fluct':>10} "
-                     f"{'median step us':>15}")
+        lines.append(f"  {'method':<34} {'status':<8} {'max err mm':>11} {'min clear mm':>13} {'collided':>10} "
+                     f"{'vel fluct':>10} {'median step us':>15}")
         for (method, params), cells in group.groupby(["method", "params"], sort=True):
             label = cell_label(method, params)
             ok = cells[cells.status == "ok"]
@@ -109,7 +109,8 @@ def summary_table(frame: pd.DataFrame) -> str:
                 continue
             status = "ok" if len(ok) == len(cells) else f"{len(ok)}/{len(cells)}"
             med = ok[list(METRIC_COLUMNS)].median(numeric_only=True)
+            collided = int((ok.collisions > 0).sum())  # cells with a sample in contact (negative clearance)
             lines.append(f"  {label[:34]:<34} {status:<8} {med.max_tracking_error_m * 1e3:>11.3g} "
-                         f"{med.min_clearance_m * 1e3:>13.4g} {med.velocity_fluctuation:>10.3g} "
-                         f"{med.median_step_s * 1e6:>15.1f}")
+                         f"{med.min_clearance_m * 1e3:>13.4g} {f'{collided}/{len(ok)}':>10} "
+                         f"{med.velocity_fluctuation:>10.3g} {med.median_step_s * 1e6:>15.1f}")
     return "\n".join(lines)
