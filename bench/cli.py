@@ -34,7 +34,7 @@ def _list_files(what: str) -> int:
     """Every family or matrix file with its description (a matrix with its cell count, counted from each family's
     declared n, nothing drawn); a broken file is named with its error and the rest listed (exit 1 if any)."""
     from redbench.problem.families import family_names, load_family, resolve_family_path
-    from redbench.running.matrix import load_matrix, matrix_names
+    from redbench.running.matrix import MATRICES_DIR, load_matrix, matrix_names
 
     broken = 0
     for name in family_names() if what == "families" else matrix_names():
@@ -42,7 +42,7 @@ def _list_files(what: str) -> int:
             if what == "families":
                 line = load_family(resolve_family_path(name)).description
             else:
-                matrix = load_matrix(name, draw_instances=False)
+                matrix = load_matrix(MATRICES_DIR / f"{name}.toml", draw_instances=False)  # not a file here
                 line = f"{len(matrix.cells):>5} cells  {matrix.description}"
         except RedbenchError as exc:
             broken += 1

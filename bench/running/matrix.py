@@ -355,8 +355,9 @@ def load_matrix(name_or_path: str | Path, only: str | None = None,
                     scene_path = resolve_scene_path(scene if not str(scene).endswith(".toml") else path.parent / scene)
                 if scene_path not in scene_cache:
                     spec = read_any_scene(scene_path)
-                    # a robot that cannot be built refuses the run, not its cells; its files key the cells
-                    robot_keys[scene_path] = _robot_version(spec, robots_loaded)
+                    # a robot that cannot be built refuses the run, not its cells; its files key the cells (a
+                    # listing, which runs nothing, builds no robot)
+                    robot_keys[scene_path] = _robot_version(spec, robots_loaded) if draw_instances else ""
                     scene_cache[scene_path] = (spec.content, spec.method_defaults)
             except RedbenchError as exc:
                 raise group.fail("scenes", str(exc)) from None
