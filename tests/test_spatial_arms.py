@@ -299,6 +299,7 @@ def test_spatial_report_reproduces_the_committed_stepwise_cells(tmp_path):
     assert_same_non_timing(fresh, committed)
     md, _ = build_report(tmp_path / "out")
     text = md.read_text()
+    text = text[text.index("## Beyond the paper"):]  # the spatial checks' table (not the answers' at the top)
     rows = [line for line in text.splitlines() if line.startswith(("| panda-pose", "| panda-shelf", "| ur5-rail"))]
     assert len(rows) == 3
     for row in rows:  # one verdict per clause: tracks exactly, every link clear (this one scene), same path

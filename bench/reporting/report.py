@@ -15,6 +15,7 @@ from redbench.errors import RedbenchError
 from redbench.outputs import write_atomically
 from redbench.problem.instance_names import family_of
 from redbench.reporting import figures
+from redbench.reporting.answers import answers_table
 from redbench.reporting.best_gaps import best_achievable_blocks
 from redbench.reporting.claims import MISSING, evaluate_claims
 from redbench.reporting.comparable import TIE_MARGINS, comparable, marks, rankable, tied_best
@@ -350,6 +351,10 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             raise RedbenchError(f"{directory / 'results.sqlite'}: the latest run (matrix {view.run['matrix']!r}) has "
                                 f"no cells; run a matrix that has cells first")
         doc = Document(f"redbench report: {view.run['matrix']}")
+        singles = [scene for scene in sorted(cells.scene.unique()) if family_of(scene) == scene]
+        if singles:  # the answers first; what they are read from follows
+            doc.add(Heading("What this run shows"))
+            doc.add(answers_table(cells, singles))
         doc.add(header_table(view, cells))
         if (directory / EXPLORER).is_file():
             doc.add(Link("The results explorer of this store (filters, sorting, every cell's series plotted, "
@@ -392,7 +397,6 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             like = like_for_like_table(view, cells)
             if like is not None:
                 doc.add(like)
-            singles = [scene for scene in sorted(cells.scene.unique()) if family_of(scene) == scene]
             if singles:
                 doc.add(Heading("Per scene"))
                 for scene in singles:
