@@ -38,8 +38,10 @@ def _leaders(rows: pd.DataFrame, column: str, scale: float, lower: bool, unit: s
     labels, values = list(medians.index), [float(v) * scale for v in medians]
     margin = TIE_MARGINS.get(column)
     tied = sorted(tied_best(values, lower, None if margin is None else margin * scale, _shown))
+    if len(labels) == 1:
+        return f"{labels[0]}, the only ranked row ({_shown(values[0])} {unit})"
     if not tied:
-        return f"all {len(labels)} tie" if len(labels) > 1 else f"{labels[0]} ({_shown(values[0])} {unit})"
+        return f"all {len(labels)} tie"
     best = min(values) if lower else max(values)
     names = [labels[i] for i in tied]
     named = ", ".join(names) if len(names) <= MAX_NAMED else f"{len(names)} methods tie"

@@ -352,9 +352,10 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
                                 f"no cells; run a matrix that has cells first")
         doc = Document(f"redbench report: {view.run['matrix']}")
         singles = [scene for scene in sorted(cells.scene.unique()) if family_of(scene) == scene]
-        if singles:  # the answers first; what they are read from follows
+        compared = [s for s in singles if cells[cells.scene == s].label.nunique() > 1]  # a scene with a choice
+        if compared:  # the answers first; what they are read from follows
             doc.add(Heading("What this run shows"))
-            doc.add(answers_table(cells, singles))
+            doc.add(answers_table(cells, compared))
         doc.add(header_table(view, cells))
         if (directory / EXPLORER).is_file():
             doc.add(Link("The results explorer of this store (filters, sorting, every cell's series plotted, "
