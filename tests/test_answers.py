@@ -40,3 +40,14 @@ def test_a_scene_with_no_ranked_row_says_so():
     cells["collisions"] = 1
     (row,) = answers_table(cells, ["s"]).rows
     assert row[1:7] == ["–"] * 6 and row[7].startswith("no row ranked")
+
+
+def test_many_leaders_are_named_by_the_rows_they_leave_out():
+    """Five ranked rows, four within 0.1 mm of the best max error and one 1 mm behind: "all but e"."""
+    cells = pd.DataFrame([{"scene": "s", "label": name, "status": "ok", "on_path": 1, "stalled": 0, "collisions": 0,
+                           "max_tracking_error_m": error, "min_clearance_m": 0.05, "velocity_variation": 1.0,
+                           "joint_travel_per_m": 1.0, "median_step_s": 1e-4, "executable_as_timed": float("nan")}
+                          for name, error in (("a", 1e-12), ("b", 2e-5), ("c", 5e-5), ("d", 9e-5), ("e", 1.1e-3))])
+    (row,) = answers_table(cells, ["s"]).rows
+    assert row[1] == "all but e (1e-09 mm max error)"
+    assert row[6].startswith("not available")

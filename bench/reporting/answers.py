@@ -44,7 +44,9 @@ def _leaders(rows: pd.DataFrame, column: str, scale: float, lower: bool, unit: s
         return f"all {len(labels)} tie"
     best = min(values) if lower else max(values)
     names = [labels[i] for i in tied]
-    named = ", ".join(names) if len(names) <= MAX_NAMED else f"{len(names)} methods tie"
+    others = [label for i, label in enumerate(labels) if i not in tied]
+    named = (", ".join(names) if len(names) <= MAX_NAMED else
+             f"all but {', '.join(others)}" if len(others) <= MAX_NAMED else f"{len(names)} of {len(labels)} tie")
     return f"{named} ({_shown(best)} {unit})"
 
 
@@ -76,7 +78,8 @@ def answers_table(cells: pd.DataFrame, scenes: list[str]) -> Table:
         rows.append([scene, *cols, exe, note])
     return Table("What this run shows: per scene, the method (row of the per-scene table) that leads on each outcome "
                  "among the rows that finished, stayed on the path, did not stall and did not collide, with every "
-                 "row that ties it (within 1 mm of clearance; elsewhere the same value to three digits); 'all tie' "
+                 "row that ties it (within 0.1 mm of max error and 1 mm of clearance; elsewhere the same value to "
+                 "three digits); 'all tie' "
                  "where the column separates no ranked row. Executable: ranked rows within every published joint "
                  "limit as timed. The per-scene tables below hold every number",
                  ["scene", *(o[0] for o in OUTCOMES), "executable as timed", "not ranked"], rows)

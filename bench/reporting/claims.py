@@ -13,15 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from redbench.reporting.comparable import TRACKING_MARGIN_M
 from redbench.reporting.family_stats import EXACT_TRACKING_M, median_interval
 from redbench.reporting.results_view import ResultsView
 from redbench.running.metrics import FLOOR_MARGIN, RUNTIME_TIE, joint_velocities
 
 HOLDS, FAILS, MISSING = "holds", "does not hold", "not measured"
 UNDECIDED = "undecided"  # measured, but the interval straddles the claim's threshold
-# claim 7b: a change of GPM's max tracking error smaller than this is a tie (0.1 mm: the paper's own end-point
-# tolerance for the improved GPM, §5)
-TRACKING_MARGIN_M = 1e-4
+# claim 7b: a change of GPM's max tracking error smaller than TRACKING_MARGIN_M (0.1 mm) is a tie
 STEPWISE_SCENES = ("paper-s1", "paper-s2", "paper-s2-lambda40", "window")
 
 

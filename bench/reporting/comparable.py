@@ -7,7 +7,8 @@ trajectory through an obstacle is not one a collision-free trajectory can be mea
 keeps its collision-free share beside the ratios instead.
 
 Ties: within a column, every comparable value within the column's practical margin of the best is bold
-(``TIE_MARGINS``, SI units: 1 mm of clearance, ``PRACTICAL_MARGINS``); a column without a declared margin ties
+(``TIE_MARGINS``, SI units: 1 mm of clearance, ``PRACTICAL_MARGINS``; 0.1 mm of max tracking error,
+``TRACKING_MARGIN_M``); a column without a declared margin ties
 on the printed value (three significant digits). When every comparable row ties, none is bold: the column
 separates nothing.
 """
@@ -20,7 +21,10 @@ import pandas as pd
 
 from redbench.running.metrics import PRACTICAL_MARGINS
 
-TIE_MARGINS = dict(PRACTICAL_MARGINS)
+# a max tracking error within 0.1 mm of the best ties: the paper's own end-point tolerance for the improved GPM
+# (§5), of the order of an arm's repeatability; below it, 1e-13 mm against 1e-8 mm separates numerics, not methods
+TRACKING_MARGIN_M = 1e-4
+TIE_MARGINS = {**PRACTICAL_MARGINS, "max_tracking_error_m": TRACKING_MARGIN_M}
 
 
 def _flag(cells: pd.DataFrame, column: str) -> pd.Series:

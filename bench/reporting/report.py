@@ -114,9 +114,9 @@ def scene_table(cells: pd.DataFrame, scene: str) -> Table:
             rows[i][2 + j] = f"**{rows[i][2 + j]}**"
     return Table(f"Scene {scene}: median over repeats; in bold the best of each column among the rows that finished, "
                  "stayed on the path, did not stall and did not collide, with every value within its practical margin "
-                 "of it (1 mm of clearance; elsewhere the same printed value; none where all tie); rows off the path, "
-                 "stalled or with library failures are marked beside their cells and never bold; * per-sample metric "
-                 "(depends on the sampling, compare within this scene only)",
+                 "of it (0.1 mm of max error, 1 mm of clearance; elsewhere the same printed value; none where all "
+                 "tie); rows off the path, stalled or with library failures are marked beside their cells and never "
+                 "bold; * per-sample metric (depends on the sampling, compare within this scene only)",
                  ["method", "cells"] + [h for _, h, _, _ in columns], rows)
 
 
