@@ -61,9 +61,30 @@ def plugin_path(tmp_path_factory) -> Path:
 
 
 def redbench(*args: str, cwd: Path | None = None, path: Path | None = None) -> subprocess.CompletedProcess:
+    """The CLI in a fresh process (for what only a fresh process shows: the libraries' logging set once)."""
     env = {**os.environ, **({"PYTHONPATH": str(path)} if path else {})}
     return subprocess.run([sys.executable, "-m", "redbench.cli", *args], capture_output=True, text=True, timeout=300,
                           cwd=cwd, env=env)
+
+
+@pytest.fixture
+def cli(monkeypatch, capsys):
+    """The CLI in this process, as a subprocess would report it (exit code, stdout, stderr): a plugin folder
+    ``path`` is put on the import path for the call's test; cells run with ``--executor inline``."""
+    from redbench.cli import main
+
+    def call(*args: str, path: Path | None = None) -> subprocess.CompletedProcess:
+        if path is not None:
+            monkeypatch.syspath_prepend(str(path))
+        capsys.readouterr()
+        try:
+            code = main(list(args))
+        except SystemExit as exc:
+            code = exc.code
+        out = capsys.readouterr()
+        return subprocess.CompletedProcess(list(args), code, out.out, out.err)
+
+    return call
 
 
 @pytest.mark.parametrize("name, fragments", [
@@ -77,39 +98,39 @@ def redbench(*args: str, cwd: Path | None = None, path: Path | None = None) -> s
     ("bad-frame", ["task frame 'no_such_frame' is not a frame"]),
 ])
 def test_a_broken_robot_plugin_is_one_line_in_check_robot_and_when_a_scene_loads(tmp_path, plugin_path, name,
-                                                                                fragments):
-    one_line_error(redbench("check-robot", name, path=plugin_path), f"robot plugin {name!r}", *fragments)
+                                                                                fragments, cli):
+    one_line_error(cli("check-robot", name, path=plugin_path), f"robot plugin {name!r}", *fragments)
     scene = tmp_path / "scene.toml"
     scene.write_text(S1_TEXT.replace('robot = "planar3r"', f'robot = "{name}"'))
-    one_line_error(redbench("show", str(scene), path=plugin_path), *fragments)
+    one_line_error(cli("show", str(scene), path=plugin_path), *fragments)
     matrix = tmp_path / "m.toml"
     matrix.write_text('name = "m"\n[[groups]]\nscenes = ["scene.toml"]\nmethods = ["gpm"]\n')
-    one_line_error(redbench("run", str(matrix), "--out", str(tmp_path / "out"), path=plugin_path),
+    one_line_error(cli("run", str(matrix), "--out", str(tmp_path / "out"), path=plugin_path),
                    "groups[0].scenes", *fragments)
     assert not (tmp_path / "out").exists()  # refused before a store is made: no cell stored as the method's failure
 
 
-def test_a_plugin_robot_named_like_a_built_in_is_named_as_refused(plugin_path):
-    proc = redbench("list", "robots", path=plugin_path)
+def test_a_plugin_robot_named_like_a_built_in_is_named_as_refused(plugin_path, cli):
+    proc = cli("list", "robots", path=plugin_path)
     assert proc.returncode == 0, proc.stderr
     lines = [line for line in proc.stdout.splitlines() if line.startswith("panda ")]
     assert len(lines) == 2 and any("refused" in line and "broken_robots:bad_joint" in line for line in lines)
     assert any(line.split()[1] == "built-in" for line in lines)
 
 
-def test_an_inline_robot_with_no_spare_joint_is_shown_and_skipped_by_the_stepwise_method(tmp_path):
+def test_an_inline_robot_with_no_spare_joint_is_shown_and_skipped_by_the_stepwise_method(tmp_path, cli):
     """The 3-joint arm on an xyz task: no self-motion; `show` says so, the stepwise cell is skipped with the
     reason (it crashed with KeyError), and `self_motion = { xyz = [] }` is accepted as the same thing."""
     (tmp_path / "arm.urdf").write_text(TWO_LINK_URDF)
     table = '[robot]\nname = "two-link"\nurdf = "arm.urdf"\ntask_frame = "hand"\ntask_spaces = ["xyz"]\n'
     for extra in ("", "self_motion = { xyz = [] }\n"):
         scene = _scene(tmp_path, table + extra)
-        shown = redbench("show", scene)
+        shown = cli("show", scene)
         assert shown.returncode == 0, shown.stderr
         assert "self-motion none: the xyz task leaves no joint free" in shown.stdout
     matrix = tmp_path / "m.toml"
     matrix.write_text('name = "m"\n[[groups]]\nscenes = ["scene.toml"]\nmethods = ["stepwise", "qp"]\n')
-    proc = redbench("run", str(matrix), "--out", str(tmp_path / "out"))
+    proc = cli("run", str(matrix), "--out", str(tmp_path / "out"), "--executor", "inline")
     assert proc.returncode == 0, proc.stderr
     row = next(line for line in proc.stdout.splitlines() if line.strip().startswith("stepwise"))
     assert "skipped" in row and "needs a self-motion variable" in row
@@ -121,7 +142,7 @@ def test_an_inline_robot_with_no_spare_joint_is_shown_and_skipped_by_the_stepwis
      ["robot.urdf", "joint 'shoulder' has a velocity limit of 0", "> 0", "locked = { shoulder = VALUE }"]),
     (lambda urdf: urdf, ["limits.velocity", "joint 0 (shoulder): 3 is above the robot's 2"]),
 ])
-def test_an_inline_robots_model_velocity_limits_are_its_published_ones(tmp_path, edit, fragments):
+def test_an_inline_robots_model_velocity_limits_are_its_published_ones(tmp_path, edit, fragments, cli):
     """A URDF velocity limit of 0 is refused (a joint held still); a scene's [limits] may only tighten the
     URDF's (2 rad/s here), as for a built-in robot."""
     (tmp_path / "arm.urdf").write_text(edit(TWO_LINK_URDF))
@@ -129,7 +150,7 @@ def test_an_inline_robots_model_velocity_limits_are_its_published_ones(tmp_path,
              'self_motion = { xyz = [] }\n')
     scene = Path(_scene(tmp_path, table))
     scene.write_text(scene.read_text() + "[limits]\nvelocity = [3.0, 1.0, 1.0]\n")
-    one_line_error(redbench("show", str(scene)), *fragments)
+    one_line_error(cli("show", str(scene)), *fragments)
 
 
 def test_an_inline_robots_limits_come_from_its_urdf():
@@ -140,13 +161,13 @@ def test_an_inline_robots_limits_come_from_its_urdf():
     assert "model file" in problem.limits.sources["velocity"]
 
 
-def test_a_urdf_path_that_is_a_folder_is_named_as_a_folder(tmp_path):
+def test_a_urdf_path_that_is_a_folder_is_named_as_a_folder(tmp_path, cli):
     (tmp_path / "arm").mkdir()
     scene = _scene(tmp_path, '[robot]\nurdf = "arm"\ntask_frame = "hand"\n')
-    one_line_error(redbench("show", scene), "robot.urdf", "is a folder; name the URDF file in it")
+    one_line_error(cli("show", scene), "robot.urdf", "is a folder; name the URDF file in it")
 
 
-def test_a_continuous_joint_counts_once_in_the_self_motion_error(tmp_path):
+def test_a_continuous_joint_counts_once_in_the_self_motion_error(tmp_path, cli):
     """Pinocchio gives a continuous joint nq = 2 (cos, sin) but one degree of freedom: the error counts
     degrees of freedom (4 joints, xyz: 1 free), not nq (5)."""
     urdf = TWO_LINK_URDF.replace('<joint name="wrist" type="revolute">', '<joint name="wrist" type="continuous">')
@@ -156,7 +177,7 @@ def test_a_continuous_joint_counts_once_in_the_self_motion_error(tmp_path):
     (tmp_path / "arm.urdf").write_text(urdf)
     table = ('[robot]\nurdf = "arm.urdf"\ntask_frame = "tool"\n'
              'self_motion = { xyz = ["shoulder", "elbow"] }\n')
-    one_line_error(redbench("show", _scene(tmp_path, table, q0="[0.3, 0.6, -0.4, 0.0]")),
+    one_line_error(cli("show", _scene(tmp_path, table, q0="[0.3, 0.6, -0.4, 0.0]")),
                    "self_motion.xyz", "2 joints given; a xyz task leaves 1 of the robot's 4 free")
 
 
@@ -165,28 +186,28 @@ def test_a_continuous_joint_counts_once_in_the_self_motion_error(tmp_path):
     ("acceleration = [1.0, 1e9, 1.0]", ["limits.acceleration[1]", "[0.001, 100000]"]),
     ("jerk = [1.0, 1.0, -5.0]", ["limits.jerk[2]", "[0.001, 1e+07]"]),
 ])
-def test_scene_limits_outside_physical_sense_are_refused_with_the_valid_range(tmp_path, limits, fragments):
+def test_scene_limits_outside_physical_sense_are_refused_with_the_valid_range(tmp_path, limits, fragments, cli):
     scene = tmp_path / "s.toml"
     scene.write_text(S1_TEXT + f"\n[limits]\n{limits}\n")
-    one_line_error(redbench("show", str(scene)), str(scene), *fragments)
+    one_line_error(cli("show", str(scene)), str(scene), *fragments)
 
 
 @pytest.mark.parametrize("value", ["1e9", "-0.001", "true"])
-def test_a_practical_margin_outside_its_range_is_refused(tmp_path, value):
+def test_a_practical_margin_outside_its_range_is_refused(tmp_path, value, cli):
     matrix = tmp_path / "m.toml"
     matrix.write_text(f'name = "m"\n[margins]\nmin_clearance_m = {value}\n[[groups]]\nscenes = ["paper-s1"]\n'
                       'methods = ["gpm"]\n')
-    one_line_error(redbench("run", str(matrix), "--out", str(tmp_path / "out")), "margins.min_clearance_m",
-                   "[0, 0.1] (m)")
+    one_line_error(cli("run", str(matrix), "--out", str(tmp_path / "out"), "--executor", "inline"),
+                   "margins.min_clearance_m", "[0, 0.1] (m)")
     assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("key, value", [("name", "{ a = 1 }"), ("description", "[1, 2]")])
-def test_a_scene_name_or_description_that_is_not_a_string_is_refused(tmp_path, key, value):
+def test_a_scene_name_or_description_that_is_not_a_string_is_refused(tmp_path, key, value, cli):
     scene = tmp_path / "s.toml"
     lines = [line for line in S1_TEXT.splitlines() if not line.startswith(f"{key} ")]
     scene.write_text(textwrap.dedent(f"{key} = {value}\n" + "\n".join(lines) + "\n"))
-    one_line_error(redbench("show", str(scene)), f"key '{key}'", "expected a string")
+    one_line_error(cli("show", str(scene)), f"key '{key}'", "expected a string")
 
 
 def _keys(matrix) -> set[str]:
@@ -251,7 +272,7 @@ def test_editing_a_robot_plugins_module_reruns_its_cells(tmp_path, monkeypatch):
     assert len(first & second) == 1  # paper-s1 on the built-in 3R keeps its key; the plugin's cell has a new one
 
 
-def test_check_robot_takes_a_scene_file_with_an_inline_robot_and_a_family_instance(tmp_path):
+def test_check_robot_takes_a_scene_file_with_an_inline_robot_and_a_family_instance(tmp_path, cli):
     """An inline robot had no command-line check: `check-robot SCENE` checks the robot a scene names (its FK
     against Pinocchio's reading of the same URDF or MJCF), as `check-robot FAMILY#i` does a family's."""
     from tests.test_inline_robots import TWO_LINK_MJCF
@@ -259,12 +280,12 @@ def test_check_robot_takes_a_scene_file_with_an_inline_robot_and_a_family_instan
     (tmp_path / "arm.xml").write_text(TWO_LINK_MJCF)
     scene = _scene(tmp_path, '[robot]\nmjcf = "arm.xml"\ntask_frame = "tip"\nself_motion = { xyz = [] }\n')
     for target in (scene, "panda-clutter#3"):
-        proc = redbench("check-robot", target, "--samples", "10")
+        proc = cli("check-robot", target, "--samples", "10")
         assert proc.returncode == 0 and f"{target}: conforms" in proc.stdout, proc.stdout + proc.stderr
-    one_line_error(redbench("check-robot", "no-such-thing"), "not a robot", "nor a scene that loads")
+    one_line_error(cli("check-robot", "no-such-thing"), "not a robot", "nor a scene that loads")
 
 
-def test_an_mjcf_robot_is_skipped_by_the_drake_peers_with_the_reason_and_tracked_by_the_others(tmp_path):
+def test_an_mjcf_robot_is_skipped_by_the_drake_peers_with_the_reason_and_tracked_by_the_others(tmp_path, cli):
     """Drake's peers read the robot's URDF: on a robot read from MJCF they crashed the run (Drake's URDF reader
     given MJCF text); now each is a skipped cell that says why, and pink, mink and the QP IK run."""
     pytest.importorskip("pydrake")
@@ -275,7 +296,7 @@ def test_an_mjcf_robot_is_skipped_by_the_drake_peers_with_the_reason_and_tracked
     matrix = tmp_path / "m.toml"
     matrix.write_text('name = "m"\n[[groups]]\nscenes = ["scene.toml"]\n'
                       'methods = ["qp", "drake-diffik", "drake-diffik-collision", "drake-ik"]\n')
-    proc = redbench("run", str(matrix), "--out", str(tmp_path / "out"))
+    proc = cli("run", str(matrix), "--out", str(tmp_path / "out"), "--executor", "inline")
     assert proc.returncode == 0, proc.stderr
     rows = {line.split()[0]: line for line in proc.stdout.splitlines() if line.startswith("  ")}
     for peer in ("drake-diffik", "drake-diffik-collision", "drake-ik"):
@@ -285,13 +306,14 @@ def test_an_mjcf_robot_is_skipped_by_the_drake_peers_with_the_reason_and_tracked
 
 def test_drakes_log_is_counted_per_cell_and_kept_off_the_terminal_unless_verbose(tmp_path):
     """Drake's URDF parser warns about the Jaco2's actuator elements: without --verbose not a line of it on the
-    terminal, the count in the cell's diagnostics; with --verbose the lines are there."""
+    terminal, the count in the cell's diagnostics; with --verbose (REDBENCH_VERBOSE in the workers) they are
+    printed."""
     pytest.importorskip("pydrake")
     import json
     import sqlite3
 
     matrix = tmp_path / "m.toml"
-    matrix.write_text('name = "m"\n[[groups]]\nscenes = ["jaco2-reach"]\nmethods = ["drake-diffik"]\n'
+    matrix.write_text('name = "m"\ntiming_repeats = 0\n[[groups]]\nscenes = ["jaco2-reach"]\nmethods = ["drake-diffik"]\n'
                       '[groups.params.drake-diffik]\nsubstep = [1.0]\n')
     quiet = redbench("run", str(matrix), "--out", str(tmp_path / "quiet"))
     assert quiet.returncode == 0, quiet.stderr
@@ -299,5 +321,10 @@ def test_drakes_log_is_counted_per_cell_and_kept_off_the_terminal_unless_verbose
     with sqlite3.connect(tmp_path / "quiet" / "results.sqlite") as conn:
         (diagnostics,) = conn.execute("SELECT diagnostics FROM cells").fetchone()
     assert json.loads(diagnostics)["library_log_warnings"] >= 1
-    loud = redbench("run", str(matrix), "--out", str(tmp_path / "loud"), "--verbose")
-    assert loud.returncode == 0 and "WARNING:drake:" in loud.stderr
+    # --verbose sets REDBENCH_VERBOSE for the workers: there a library's warning reaches the terminal
+    probe = ("import logging; from redbench.running.library_logs import quiet_library_logs; quiet_library_logs(); "
+             "logging.getLogger('drake').warning('a drake warning')")
+    for verbose, shown in (("1", True), ("", False)):
+        proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60,
+                              env={**os.environ, "REDBENCH_VERBOSE": verbose})
+        assert proc.returncode == 0 and ("a drake warning" in proc.stderr) == shown, (verbose, proc.stderr)
