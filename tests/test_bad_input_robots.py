@@ -313,8 +313,8 @@ def test_drakes_log_is_counted_per_cell_and_kept_off_the_terminal_unless_verbose
     import sqlite3
 
     matrix = tmp_path / "m.toml"
-    matrix.write_text('name = "m"\ntiming_repeats = 0\n[[groups]]\nscenes = ["jaco2-reach"]\nmethods = ["drake-diffik"]\n'
-                      '[groups.params.drake-diffik]\nsubstep = [1.0]\n')
+    matrix.write_text('name = "m"\ntiming_repeats = 0\n[[groups]]\nscenes = ["jaco2-reach"]\n'
+                      'methods = ["drake-diffik"]\n[groups.params.drake-diffik]\nsubstep = [1.0]\n')
     quiet = redbench("run", str(matrix), "--out", str(tmp_path / "quiet"))
     assert quiet.returncode == 0, quiet.stderr
     assert "WARNING" not in quiet.stderr and ":drake:" not in quiet.stderr
