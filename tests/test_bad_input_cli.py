@@ -59,24 +59,24 @@ def test_out_unwritable_as_root_too(tmp_path):
 
 
 @pytest.mark.parametrize("content", [b"not a database at all" * 100, b"SQLite format 3\x00" + b"\xff" * 200])
-def test_a_store_that_is_not_sqlite(tmp_path, content):
+def test_a_store_that_is_not_sqlite(tmp_path, content, cli):
     out = tmp_path / "out"
     out.mkdir()
     (out / "results.sqlite").write_bytes(content)
     for args in (["run", str(one_cell_matrix(tmp_path)), "--out", str(out)], ["export", str(out), "--csv", "x.csv"],
                  ["report", str(out)]):
-        proc = redbench(*args, cwd=tmp_path)
+        proc = cli(*args, cwd=tmp_path)
         one_line_error(proc, str(out / "results.sqlite"))
     assert (out / "results.sqlite").read_bytes() == content  # never overwritten
 
 
-def test_a_truncated_store(tmp_path, store_dir):
+def test_a_truncated_store(tmp_path, store_dir, cli):
     data = (store_dir / "results.sqlite").read_bytes()
     broken = tmp_path / "broken"
     broken.mkdir()
     (broken / "results.sqlite").write_bytes(data[: len(data) // 3])
     for args in (["export", str(broken), "--csv", str(tmp_path / "x.csv")], ["report", str(broken)]):
-        one_line_error(redbench(*args), "results")
+        one_line_error(cli(*args), "results")
 
 
 def test_a_read_only_store_can_be_exported_and_reported(tmp_path, store_dir):
@@ -97,17 +97,17 @@ def test_export_to_a_directory_or_missing_folder(tmp_path, store_dir, target):
                    str(tmp_path / target), "the store is unchanged")
 
 
-def test_no_store_at_all(tmp_path):
+def test_no_store_at_all(tmp_path, cli):
     for args in (["export", str(tmp_path), "--csv", "x.csv"], ["report", str(tmp_path)],
                  ["compare", str(tmp_path), str(tmp_path)]):
-        one_line_error(redbench(*args, cwd=tmp_path), "no results store at")
+        one_line_error(cli(*args, cwd=tmp_path), "no results store at")
 
 
-def test_best_on_a_folder_without_a_store_creates_nothing(tmp_path):
+def test_best_on_a_folder_without_a_store_creates_nothing(tmp_path, cli):
     """As export, report and compare: one line, exit 2, and no results.sqlite left behind (it wrote a 53 KB one)."""
     for folder in (tmp_path / "empty", tmp_path / "missing"):
         (tmp_path / "empty").mkdir(exist_ok=True)
-        one_line_error(redbench("best", str(folder), cwd=tmp_path), "no results store at", str(folder))
+        one_line_error(cli("best", str(folder), cwd=tmp_path), "no results store at", str(folder))
         assert not (folder / "results.sqlite").exists()
 
 
@@ -118,19 +118,19 @@ def test_best_on_a_folder_without_a_store_creates_nothing(tmp_path):
     (["perf", "--rounds", "1000000000"], ("--rounds", "an integer in [1, 10000]")),
     (["check-robot", "panda", "--samples", "1000000000"], ("--samples", "an integer in [1, 100000]")),
 ])
-def test_counts_and_names_a_user_types_are_checked_before_any_work(tmp_path, store_dir, args, fragments):
+def test_counts_and_names_a_user_types_are_checked_before_any_work(tmp_path, store_dir, args, fragments, cli):
     """A negative instance count read as 0, an unknown family ignored, an unknown method timed as an empty table,
     and counts that would run for days: each is one line naming the option and the valid range or names."""
     args = [str(store_dir) if a == "STORE" else a for a in args]
-    one_line_error(redbench(*args, cwd=tmp_path), *fragments)
+    one_line_error(cli(*args, cwd=tmp_path), *fragments)
 
 
-def test_report_on_a_run_with_no_cells(tmp_path):
+def test_report_on_a_run_with_no_cells(tmp_path, cli):
     matrix = tmp_path / "none.toml"
     matrix.write_text('name = "none"\n[filters]\nexclude = ["*"]\n[[groups]]\nscenes = ["paper-s1"]\n'
                       'methods = ["gpm"]\n')
-    assert redbench("run", str(matrix), "--out", str(tmp_path / "out")).returncode == 0
-    one_line_error(redbench("report", str(tmp_path / "out")), "no cells", "run a matrix")
+    assert cli("run", str(matrix), "--out", str(tmp_path / "out")).returncode == 0
+    one_line_error(cli("report", str(tmp_path / "out")), "no cells", "run a matrix")
 
 
 def test_a_plugin_file_that_fails_to_import(tmp_path):
@@ -263,7 +263,7 @@ def test_an_unclosed_glob_is_refused(tmp_path, pattern):
 
 
 @pytest.mark.parametrize("damage", ["no runs table", "runs lacks columns"])
-def test_a_store_with_missing_tables_is_named(tmp_path, damage):
+def test_a_store_with_missing_tables_is_named(tmp_path, damage, cli):
     import sqlite3
 
     out = tmp_path / "damaged"
@@ -276,7 +276,7 @@ def test_a_store_with_missing_tables_is_named(tmp_path, damage):
     conn.close()
     for args in (["report", str(out)], ["export", str(out), "--csv", str(tmp_path / "x.csv")],
                  ["compare", str(out), str(out)], ["explore", str(out)]):
-        one_line_error(redbench(*args), str(out / "results.sqlite"), "not a usable redbench store")
+        one_line_error(cli(*args), str(out / "results.sqlite"), "not a usable redbench store")
 
 
 def test_compare_into_a_closed_pipe_is_quiet(tmp_path, store_dir):

@@ -67,26 +67,6 @@ def redbench(*args: str, cwd: Path | None = None, path: Path | None = None) -> s
                           cwd=cwd, env=env)
 
 
-@pytest.fixture
-def cli(monkeypatch, capsys):
-    """The CLI in this process, as a subprocess would report it (exit code, stdout, stderr): a plugin folder
-    ``path`` is put on the import path for the call's test; cells run with ``--executor inline``."""
-    from redbench.cli import main
-
-    def call(*args: str, path: Path | None = None) -> subprocess.CompletedProcess:
-        if path is not None:
-            monkeypatch.syspath_prepend(str(path))
-        capsys.readouterr()
-        try:
-            code = main(list(args))
-        except SystemExit as exc:
-            code = exc.code
-        out = capsys.readouterr()
-        return subprocess.CompletedProcess(list(args), code, out.out, out.err)
-
-    return call
-
-
 @pytest.mark.parametrize("name, fragments", [
     ("raises", ["entry point broken_robots:raises", "broken-robots 0.1", "FileNotFoundError",
                 "arm4_missing.urdf", "broken_robots.py:6"]),
