@@ -97,7 +97,9 @@ def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str
     task past its hard deadline (one cell's, times the batch's cells) is cancelled and its worker
     restarted; a batch that timed out or whose worker died is run again cell by cell, so the cell that
     hangs is ``timeout`` and the one that kills its worker ``crashed`` (a LocalCluster does not retry a
-    task; an external scheduler's ``allowed-failures`` decides), and the others their own results."""
+    task; an external scheduler's ``allowed-failures`` decides), and the others their own results. A cell whose
+    own task failed is run once more before it is ``crashed``: a worker can die under it of another cell's
+    fault."""
     import dask
     from dask.distributed import Client, LocalCluster, wait
 
@@ -120,6 +122,7 @@ def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str
     limit = hard_deadline(timeout)
     pending = list(reversed(_batches(cells, len(client.scheduler_info()["workers"]) or workers, timeout)))
     running: dict = {}  # future -> (batch, worker address, start)
+    retried: dict[str, bool] = {}  # a cell's task failed once on its own (run again before it is "crashed")
     submitted = 0
     try:
         while pending or running:
@@ -148,8 +151,13 @@ def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str
                     if len(batch) > 1:  # find the cell that failed the task: run them one by one
                         pending += [(cell,) for cell in reversed(batch)]
                         continue
-                    yield batch[0], CellResult(batch[0].key, "crashed", f"the Dask worker died or the task failed: "
-                                               f"{type(exc).__name__}: {exc}", None, None, time.monotonic() - start)
+                    if not retried.get(batch[0].key):  # its worker may have died of another cell: once more
+                        retried[batch[0].key] = True
+                        pending.append(batch)
+                        continue
+                    yield batch[0], CellResult(batch[0].key, "crashed", f"the Dask worker died or the task failed "
+                                               f"(twice): {type(exc).__name__}: {exc}", None, None,
+                                               time.monotonic() - start)
                     continue
                 yield from zip(batch, results)
             now = time.monotonic()
