@@ -14,11 +14,6 @@ from pathlib import Path
 MAX_TREE_FILES = 5000  # a package bigger than this is hashed by its first files (sorted) only
 
 
-def package_dir(name: str) -> Path:
-    """The folder of the importable package ``name`` (resolved), found without importing it."""
-    return Path(importlib.util.find_spec(name).origin).resolve().parent
-
-
 def tree_files(module_name: str) -> list[Path]:
     """The files of the top-level module holding ``module_name``: every file under its package's folders (but
     caches and bytecode), or the module's own file; found where the import system finds them (an editable

@@ -17,9 +17,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import cache
 from importlib.metadata import entry_points
+from pathlib import Path
 
 from redbench.errors import RedbenchError, UnknownNameError
-from redbench.file_digests import files_digest, package_dir, tree_files
+from redbench.file_digests import files_digest, tree_files
 from redbench.robots.base import Robot
 from redbench.robots.iiwa import build as build_iiwa
 from redbench.robots.limits import JointLimits, robot_limits
@@ -73,6 +74,12 @@ def plugin_origin(name: str, robot: Robot | None = None) -> str:
     return f"{label} (entry point {ep.value}) sha256:{files_digest(files) or 'no files'}"
 
 
+def _package_dir(name: str) -> Path:
+    import importlib.util
+
+    return Path(importlib.util.find_spec(name).origin).resolve().parent
+
+
 def _entry_point_label(ep) -> str:
     dist = getattr(ep, "dist", None)
     where = f"distribution {dist.metadata['Name']} {dist.version}" if dist is not None else "no distribution"
@@ -84,7 +91,7 @@ def _author_frame(exc: BaseException) -> str:
     importlib (the author's line), or an empty string."""
     import traceback
 
-    suite = [str(package_dir(p)) for p in ("redbench", "redbench.robots", "redbench.methods")]
+    suite = [str(_package_dir(p)) for p in ("redbench", "redbench.robots", "redbench.methods")]
     frames = [f for f in traceback.extract_tb(exc.__traceback__)
               if "importlib" not in f.filename and not any(f.filename.startswith(d) for d in suite)]
     if isinstance(exc, SyntaxError) and exc.filename:

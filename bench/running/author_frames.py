@@ -8,11 +8,11 @@ May import: ``redbench.file_digests``, ``redbench.method``.
 from __future__ import annotations
 
 import inspect
+import os
 import traceback
 from pathlib import Path
 
 from redbench.file_digests import tree_files
-from redbench.method.registry import shown_path
 
 BUILTIN_PREFIX = "redbench."
 MAX_FRAMES = 3
@@ -32,6 +32,13 @@ def plugin_files(cls: type, plugin_paths: tuple[str, ...] = ()) -> tuple[set[Pat
     return {f.resolve() for f in tree_files(cls.__module__)} | {source}, ()
 
 
+def _shown(path: Path) -> str:
+    try:
+        return os.path.relpath(path) if path.is_relative_to(Path.cwd()) else str(path)
+    except ValueError:
+        return str(path)
+
+
 def author_frames(exc: BaseException, cls: type | None, plugin_paths: tuple[str, ...] = ()) -> str:
     """The innermost :data:`MAX_FRAMES` frames of ``exc`` in the plugin's own code, innermost last
     (``my_method.py:42 in step; helper.py:7 in solve``); "" if none (a built-in, or raised in a library)."""
@@ -44,5 +51,5 @@ def author_frames(exc: BaseException, cls: type | None, plugin_paths: tuple[str,
     for frame in traceback.extract_tb(exc.__traceback__):
         path = Path(frame.filename).resolve()
         if path in files or any(path.is_relative_to(f) for f in folders):
-            mine.append(f"{shown_path(path)}:{frame.lineno} in {frame.name}")
+            mine.append(f"{_shown(path)}:{frame.lineno} in {frame.name}")
     return "; ".join(mine[-MAX_FRAMES:])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import os
 import platform
 import subprocess
@@ -11,7 +12,6 @@ from importlib import metadata
 from pathlib import Path
 
 from redbench.arithmetic import arithmetic
-from redbench.file_digests import package_dir
 
 # The packages whose source keys results, most specific first: in a checkout they are three
 # folders (bench/, methods/, robots/), in a wheel robots/ and methods/ sit inside redbench/.
@@ -21,7 +21,11 @@ LIBRARIES = ("redbench", "pin", "coal", "example-robot-data", "numpy", "scipy", 
              "daqp", "quadprog", "dask", "distributed", "statsmodels", "toppra", "pin-pink", "drake", "mink", "mujoco")
 
 
-ROOT = package_dir("redbench").parent  # the checkout (for git), or site-packages in a wheel install
+def _package_dir(name: str) -> Path:
+    return Path(importlib.util.find_spec(name).origin).resolve().parent
+
+
+ROOT = _package_dir("redbench").parent  # the checkout (for git), or site-packages in a wheel install
 
 
 @cache
@@ -34,7 +38,7 @@ def code_version() -> str:
     digest = hashlib.sha256()
     seen: set[Path] = set()
     for package in CODE_PACKAGES:
-        base = package_dir(package)
+        base = _package_dir(package)
         for path in sorted(base.rglob("*")):
             data = package == "redbench.robots" and path.suffix == ".toml" and path.parent.name == "limits"
             if (path.suffix in CODE_SUFFIXES or data) and "__pycache__" not in path.parts and path not in seen:
