@@ -193,7 +193,9 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     with writing("the report in", args.dir, "the store and any earlier report.md and report.html are unchanged"):
         md, html = build_report(args.dir)
-    print(f"wrote {md} and {html}")
+    appendix = md.with_name("appendix.md")  # a run with families: the report's second file
+    also = f", {appendix} and {appendix.with_suffix('.html')}" if appendix.is_file() else ""
+    print(f"wrote {md} and {html}{also}")
     return 0
 
 

@@ -1,7 +1,7 @@
 """A library's own failure signals, counted per cell (``Method.diagnostics``) where the library's documented
 behaviour is to go on rather than raise.
 
-Which rule applies to which peer (README, "Peers"):
+Which rule applies to which peer (docs/methods.md, "A library's own failure signals"):
 
 * pink and mink raise when their QP is infeasible or the solver fails: the cell is ``failed`` at that sample
   with the library's words (``MethodFailure``);

@@ -186,7 +186,8 @@ def test_a_familys_gap_to_the_best_achievable_is_reported(tmp_path):
     best = {o["scene"]: o["value"] for o in store.optima() if o["objective"] == "max_min_clearance"}
     gaps = [best[c["scene"]] - c["metrics"]["min_clearance_m"] for c in store.cells() if c["method"] == "stepwise"]
     store.close()
-    text = build_report(tmp_path / "out")[0].read_text()
+    build_report(tmp_path / "out")
+    text = (tmp_path / "out" / "appendix.md").read_text()  # a family's gap tables are in the appendix
     section = text[text.index("gap to the best achievable min clearance on the instances"):]
     row = next(line for line in section.splitlines() if line.startswith("| stepwise | 6 | 6 |"))
     assert f"| {np.median(gaps) * 1e3:.3g} [" in row and row.rstrip().endswith("| 0 |")  # none above the best

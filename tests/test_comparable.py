@@ -5,7 +5,8 @@ import math
 import pandas as pd
 
 from redbench.reporting.comparable import comparable, marks, tied_best
-from redbench.reporting.report import scene_table, summary_table
+from redbench.reporting.pooled import summary_table
+from redbench.reporting.report import scene_table
 
 
 def cells(rows):

@@ -270,8 +270,15 @@ def test_a_family_matrix_with_repeats_is_reported(tmp_path):
     matrix.write_text('name = "rep"\ntiming_repeats = 0\nrepeats = 2\n[margins]\nmin_clearance_m = 0.0005\n'
                       '[[groups]]\nscenes = ["planar3r-near-path:4"]\nmethods = ["stepwise", "gpm"]\nseries = 0\n')
     run_matrix(load_matrix(matrix), tmp_path / "out", progress=False)
+    (tmp_path / "out" / "appendix.md").write_text("stale")
     text = build_report(tmp_path / "out")[0].read_text()
     assert "over its 2 repeats" in text and "margin of 0.5 mm" in text
+    # the report opens with the family's answers; its strata and figures are in the appendix, which links back
+    assert text.index("What this run shows, per family") < text.index("**Run**")
+    assert "| planar3r-near-path | 4 instances × 2 methods;" in text and "(appendix.md)" in text
+    appendix = (tmp_path / "out" / "appendix.md").read_text()
+    assert "Strata of planar3r-near-path's 4 instances" in appendix and "Strata of" not in text
+    assert "(report.md)" in appendix and (tmp_path / "out" / "appendix.html").is_file()
     assert "| planar3r-near-path | 2 | share of all the instances where stepwise is collision free |" in text
     row = next(line for line in text.splitlines() if line.startswith("| planar3r-near-path | 2 | share of all"))
     k = int(row.split("(")[-1].split("/")[0])
@@ -288,8 +295,10 @@ def test_the_committed_family_section_is_recomputed_from_the_committed_export(tm
 
     cells = committed_csv("results/families/cells.csv", dtype={"message": str, "params": str})
     cells["label"] = cells.method + np.where(cells.params == "{}", "", " " + cells.params)
-    blocks = [b for b in family_section(cells, tmp_path, None) if isinstance(b, (Table, Paragraph))][1:]
-    committed = committed_text("results/families/report.md")
+    section = family_section(cells, tmp_path, None)
+    blocks = [b for b in [*section.summary, *section.appendix, section.answers]
+              if isinstance(b, (Table, Paragraph))][1:]
+    committed = committed_text("results/families/report.md") + committed_text("results/families/appendix.md")
     assert len(blocks) > 20
     for block in blocks:
         text = Document("x", [block]).markdown(tmp_path).split("\n", 2)[2]
@@ -384,7 +393,7 @@ def test_a_confirmatory_run_prints_its_verdicts_beside_the_exploratory_runs(tmp_
         blocks = family_section(view.cells, tmp_path, None, None, view)
     finally:
         view.close()
-    text = Document("x", blocks).markdown(tmp_path)
+    text = Document("x", blocks.summary).markdown(tmp_path)
     assert "This run is confirmatory" in text and "planar3r-near-path 20 instances (#5000–#5019)" in text
     row = next(line for line in text.splitlines() if line.startswith("| planar3r-near-path | completed"))
     assert "stepwise completes clear more often (n = 20, Holm p 0.00098)" in row

@@ -124,7 +124,7 @@ def test_rerun_failed_reruns_exactly_the_failed_cells(tmp_path):
 
 
 def test_a_failed_cell_counts_at_the_penalty_in_the_summary(tmp_path):
-    from redbench.reporting.report import FAILURE_PENALTY, summary_table
+    from redbench.reporting.pooled import FAILURE_PENALTY, summary_table
 
     write_store(tmp_path / "s", [("paper-s1", "a", {}, make_series(RAMP, error=1e-3), "ok"),
                                  ("paper-s1", "b", {}, make_series(RAMP, error=2e-3), "ok"),

@@ -178,7 +178,7 @@ def test_the_reference_with_the_wrist_straight_above_the_shoulder_is_world_x():
     """W straight above S: world z is parallel to u, so v is world x made perpendicular (module docstring): v = x,
     u × v = y; an elbow out along +x has ψ = 0, one along +y ψ = π/2 (by hand); just off the vertical (more
     than VERTICAL_EPS) world z is the reference again: z made perpendicular to a u leaning towards +x is −x, so ψ
-    jumps by π across the vertical (the README's known limit)."""
+    jumps by π across the vertical (a known limit, docs/limits.md)."""
     import math
 
     from redbench.robots.iiwa_ik import SHOULDER, arm_angle, reference

@@ -96,7 +96,7 @@ def test_a_urdf_or_mjcf_robot_named_inline_loads_with_hand_checked_kinematics(tm
 
 
 def test_the_xarm7_worked_example_runs_every_method_through_the_harness():
-    """The README's worked example: example-robot-data's xArm 7 named inline (no module of the suite), its
+    """The worked example of docs/robots.md: example-robot-data's xArm 7 named inline (no module of the suite), its
     capsules fitted to its collision meshes; the stepwise method on the numeric manifold tracks the path as
     measured by the harness, and the other built-ins run."""
     from redbench.method.registry import make_method

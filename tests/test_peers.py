@@ -349,11 +349,11 @@ def test_drake_system_counts_its_failed_qps_and_the_harness_marks_the_stall():
 
 
 def test_minks_collision_bound_scales_with_one_over_dt():
-    """scripts/mink-collision-bound.py, the reproduction in the README: mink 1.3.0 bounds a step's normal
+    """scripts/mink-collision-bound.py, the reproduction in docs/methods.md: mink 1.3.0 bounds a step's normal
     displacement by gain·(d − d_min)/dt, against gain·(d − d_min) = 0.85 × 35 mm = 29.75 mm by hand. At dt = 1 s
     the two agree and the sphere stops 10.25 mm from the plane; at 10 ms the bound is 100 times larger and one
-    step (the velocity limit's 100 mm) passes through the plane. If mink changes this, the README's finding and
-    the peers' departures are to be revisited."""
+    step (the velocity limit's 100 mm) passes through the plane. If mink changes this, the finding of docs/methods.md
+    and the peers' departures are to be revisited."""
     pytest.importorskip("mink")
     import runpy
 

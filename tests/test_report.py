@@ -100,8 +100,9 @@ def test_report_is_written_from_the_store_alone(small_store):
     md, html = build_report(small_store / "a")
     text = md.read_text()
     for title in ("**Run**", "**Claims of Yao, Zhao & Huang (2010), tested on this run**",
-                  "**Summary across scenes", "**Scene paper-s1: median over repeats", "## Failures"):
+                  "**Summary over the ", "**Scene paper-s1: median over repeats", "## Failures"):
         assert title in text
+    assert not (small_store / "a" / "appendix.md").exists()  # no family: one file
     assert "| 7a | The scale factor k" in text and "not measured" in text
     page = html.read_text()
     assert re.findall(r"src='([^']{0,22})", page) and all(s.startswith("data:image/png;base64,")

@@ -13,7 +13,7 @@ import numpy as np
 
 from redbench.errors import InputFileError, SceneFileError
 
-# Bounds checked before any work starts (README, "Scenes"): a file past them is refused.
+# Bounds checked before any work starts (docs/scenes.md, "Bounds"): a file past them is refused.
 MAX_FILE_BYTES = 1 << 20
 MAX_PARTS = 100_000
 MAX_OBSTACLES = 1_000

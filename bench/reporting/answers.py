@@ -30,8 +30,10 @@ def _shown(value: float) -> str:
     return f"{value:.3g}"
 
 
-def _leaders(rows: pd.DataFrame, column: str, scale: float, lower: bool, unit: str) -> str:
+def leaders(rows: pd.DataFrame, column: str, scale: float, lower: bool, unit: str) -> str:
     """The tied-best labels of one column over the ranked rows (medians over repeats), with the best value."""
+    if column not in rows:  # a store written before the metric existed
+        return "–"
     medians = rows.groupby("label")[column].median().dropna()
     if medians.empty:
         return "–"
@@ -65,7 +67,7 @@ def answers_table(cells: pd.DataFrame, scenes: list[str]) -> Table:
             rows.append([scene, *(["–"] * (len(OUTCOMES) + 1)), f"no row ranked: {len(left_out)} failed, left the "
                          "path, stalled or collided"])
             continue
-        cols = [_leaders(ranked, col, scale, lower, unit) for _, col, scale, lower, unit in OUTCOMES]
+        cols = [leaders(ranked, col, scale, lower, unit) for _, col, scale, lower, unit in OUTCOMES]
         executable = ranked.groupby("label").executable_as_timed.min() if "executable_as_timed" in ranked else None
         if executable is None or executable.isna().all():
             exe = "not available (needs velocity and acceleration limits)"

@@ -29,6 +29,7 @@ class Link:
 
     text: str
     href: str
+    html_href: str | None = None  # where the HTML rendering links instead (report.md → report.html)
 
 
 @dataclass
@@ -86,7 +87,7 @@ class Document:
             elif isinstance(b, Paragraph):
                 out.append(f"<p>{esc(b.text)}</p>")
             elif isinstance(b, Link):
-                out.append(f"<p><a href='{esc(b.href)}'>{esc(b.text)}</a></p>")
+                out.append(f"<p><a href='{esc(b.html_href or b.href)}'>{esc(b.text)}</a></p>")
             elif isinstance(b, Table):
                 out.append(f"<div class='title'>{esc(b.title)}</div><table><thead><tr>"
                            + "".join(f"<th>{esc(h)}</th>" for h in b.header) + "</tr></thead><tbody>")

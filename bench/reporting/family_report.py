@@ -31,6 +31,7 @@ import pandas as pd  # noqa: E402
 from redbench.problem.instance_names import family_of  # noqa: E402
 from redbench.reporting.best_gaps import family_gap_blocks  # noqa: E402
 from redbench.reporting.document import Figure, Heading, Paragraph, Table  # noqa: E402
+from redbench.reporting.family_answers import family_answers_table  # noqa: E402
 from redbench.reporting.family_stats import (  # noqa: E402
     ALPHA,
     POWER,
@@ -46,6 +47,7 @@ from redbench.reporting.family_stats import (  # noqa: E402
     strata,
     wilson,
 )
+from redbench.reporting.pooled import common_instances, summary_table  # noqa: E402
 from redbench.running.export import cell_label  # noqa: E402
 from redbench.running.metrics import PRACTICAL_MARGINS  # noqa: E402
 from redbench.running.robustness import DIVERGED_DQ, probe_flags  # noqa: E402
@@ -430,14 +432,26 @@ def _index_range(scenes: pd.Series) -> str:
     return f"#{indices[0]}–#{indices[-1]}" if indices else "none"
 
 
+@dataclass
+class FamilySection:
+    """The family section in two parts: ``summary`` (the answers, the design, the claims over the families and,
+    per family, its rates, its pooled summary over the instances every method ran and its paired tests: one
+    screen each) and ``appendix`` (per family its strata, power, knife-edge, sensitivity and gap tables and the
+    figures)."""
+
+    summary: list
+    appendix: list
+    answers: Table | None
+
+
 def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = None,
-                   margins: dict[str, float] | None = None, view=None) -> list:
-    """The report blocks for every family in ``cells`` (empty if there is none); ``margins`` the run's
+                   margins: dict[str, float] | None = None, view=None) -> FamilySection:
+    """The report blocks for every family in ``cells`` (empty parts if there is none); ``margins`` the run's
     practical margins (default ``PRACTICAL_MARGINS``); ``view`` the store, for the optima ``redbench best``
     stored (each family's gap to the best achievable)."""
     comparisons, adjusted, margin = compared_families(cells, margins)
     if not comparisons:
-        return []
+        return FamilySection([], [], None)
     tests = len(adjusted)
     blocks: list = [Heading("Scene families")]
     blocks.append(Paragraph(
@@ -455,26 +469,34 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
     claims = _claims_table(comparisons)
     if claims:
         blocks.append(claims)
+    appendix: list = [Heading("Scene families: every table")]
     for fc in comparisons:
+        blocks.append(Heading(f"Family {fc.family}", 3))
         blocks.append(_rates_table(fc))
-        blocks.extend(_strata_blocks(fc))
+        common = common_instances(fc.cells)
+        blocks.append(summary_table(fc.cells, common, what="instances"))
         if fc.collision_free:
             blocks.append(_binary_table(fc, adjusted))
-            blocks.append(_power_paragraph(fc, adjusted))
-        knife = _knife_edge_table(fc, adjusted)
-        if knife is not None:
-            blocks.append(knife)
         if fc.clearance:
             blocks.append(_clearance_table(fc, adjusted, margin))
-            blocks.append(_sensitivity_table(fc))
+        appendix.append(Heading(f"Family {fc.family}", 3))
+        appendix.extend(_strata_blocks(fc))
+        if fc.collision_free:
+            appendix.append(_power_paragraph(fc, adjusted))
+        knife = _knife_edge_table(fc, adjusted)
+        if knife is not None:
+            appendix.append(knife)
+        if fc.clearance:
+            appendix.append(_sensitivity_table(fc))
         figure = distributions_figure(fc.family, fc.cells, figdir / f"family_{fc.family}.png")
         if figure:
-            blocks.append(Figure(figure, f"{fc.family}: max tracking error, min clearance, velocity fluctuation and "
-                                         "per-step time over the instances"))
+            appendix.append(Figure(figure, f"{fc.family}: max tracking error, min clearance, velocity fluctuation and "
+                                           "per-step time over the instances"))
         if view is not None:
-            blocks.extend(family_gap_blocks(fc.family, view, fc.cells, figdir, fc.reference))
+            appendix.extend(family_gap_blocks(fc.family, view, fc.cells, figdir, fc.reference))
         figure = paired_differences_figure(fc, margin, figdir / f"family_{fc.family}_paired.png")
         if figure:
-            blocks.append(Figure(figure, f"{fc.family}: paired min-clearance differences, {fc.reference} − each "
-                                         "method"))
-    return blocks
+            appendix.append(Figure(figure, f"{fc.family}: paired min-clearance differences, {fc.reference} − each "
+                                           "method"))
+    alpha = ALPHA
+    return FamilySection(blocks, appendix, family_answers_table(comparisons, adjusted, margin, alpha))

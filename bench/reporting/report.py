@@ -4,7 +4,6 @@ store alone (figures in ``DIR/figures/``, embedded in the HTML)."""
 from __future__ import annotations
 
 import datetime as dt
-import math
 import shutil
 from pathlib import Path
 
@@ -18,12 +17,13 @@ from redbench.reporting import figures
 from redbench.reporting.answers import answers_table
 from redbench.reporting.best_gaps import best_achievable_blocks
 from redbench.reporting.claims import MISSING, evaluate_claims
-from redbench.reporting.comparable import TIE_MARGINS, comparable, marks, rankable, tied_best
+from redbench.reporting.comparable import TIE_MARGINS, marks, rankable, tied_best
 from redbench.reporting.document import Document, Figure, Heading, Link, Paragraph, Table
 from redbench.reporting.family_report import family_cells, family_section
+from redbench.reporting.formatting import fmt
 from redbench.reporting.machines import timing_machines
+from redbench.reporting.pooled import summary_table
 from redbench.reporting.results_view import ResultsView
-from redbench.reporting.sgm import normalised_sgm
 from redbench.reporting.spatial_checks import spatial_checks
 from redbench.running.robustness import DIVERGED_DQ, probe_flags
 
@@ -47,16 +47,6 @@ SCENE_COLUMNS = (
     ("duration_ratio", "time-optimal / scene duration", 1, True),
     ("median_step_s", "median step [µs]", 1e6, True),
 )
-# (column, header, shift in the column's SI unit)
-# Only metrics that do not depend on the sampling period are pooled across scenes (README, "Metrics"):
-# the per-sample ones (velocity fluctuation, RMS joint acceleration) stay in the per-scene tables.
-SUMMARY_METRICS = (
-    ("max_tracking_error_m", "max error", 1e-6),
-    ("velocity_variation", "velocity variation", 1e-3),
-    ("joint_travel_per_m", "joint travel", 1e-3),
-    ("median_step_s", "median step time", 1e-6),
-)
-FAILURE_PENALTY = 10.0
 EXPLORER = "explore/index.html"  # where redbench explore DIR writes its site
 MAX_FAILURES_SHOWN = 50
 
@@ -76,14 +66,6 @@ def family_summaries(cells: pd.DataFrame) -> dict:
         except RedbenchError:  # a family file that has changed or gone: no summary
             continue
     return out
-
-
-def fmt(x: float) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "–"
-    if isinstance(x, (int, np.integer)) or float(x).is_integer() and abs(x) < 1e6:
-        return str(int(x))
-    return f"{x:.3g}"
 
 
 def scene_table(cells: pd.DataFrame, scene: str) -> Table:
@@ -118,51 +100,6 @@ def scene_table(cells: pd.DataFrame, scene: str) -> Table:
                  "tie); rows off the path, stalled or with library failures are marked beside their cells and never "
                  "bold; * per-sample metric (depends on the sampling, compare within this scene only)",
                  ["method", "cells"] + [h for _, h, _, _ in columns], rows)
-
-
-def summary_table(cells: pd.DataFrame) -> Table:
-    """Per method and parameter set (a row of the scene tables), over the scenes it ran on:
-    success rate, collision-free rate and the normalised shifted geometric means."""
-    ran = cells[cells.status != "skipped"]
-    ran = ran.assign(_comparable=comparable(ran))
-    labels = sorted(ran.label.unique())
-    sgm = {}
-    for col, _, shift in SUMMARY_METRICS:
-        per_label: dict[str, list[float]] = {label: [] for label in labels}
-        for _scene, g in ran.groupby("scene"):
-            ok = g[g._comparable]
-            if ok.empty:
-                continue
-            penalty = FAILURE_PENALTY * float(ok[col].max())
-            for label, gl in g.groupby("label"):
-                okl = gl[gl._comparable]
-                per_label[label].append(float(okl[col].median()) if not okl.empty else penalty)
-        sgm[col] = normalised_sgm({k: v for k, v in per_label.items() if v}, shift)
-    rows = []
-    for label in labels:
-        g = ran[ran.label == label]
-        ok = g.status == "ok"
-        rows.append([label, str(g.scene.nunique()), str(len(g)), f"{100 * ok.mean():.0f}%",
-                     f"{100 * g._comparable.mean():.0f}%", f"{100 * (ok & (g.collisions == 0)).mean():.0f}%"]
-                    + [fmt(sgm[col].get(label, float("nan"))) for col, _, _ in SUMMARY_METRICS])
-    sets = {label: frozenset(ran[ran.label == label].scene) for label in labels}
-    every = frozenset(ran.scene)
-    fewer = [f"{label} ({len(s)} of {len(every)}: not {', '.join(sorted(every - s))})"
-             for label, s in sets.items() if s != every]
-    differ = ("" if not fewer else " The rows do not all share one scene set, so their ratios are over different "
-              "scenes: " + "; ".join(fewer) + ". Compare those rows with the others scene by scene (the per-scene "
-              "tables).")
-    header = ["method", "scenes", "cells", "success", "comparable", "collision free"] + [
-        f"{h} (SGM ratio)" for _, h, _ in SUMMARY_METRICS]
-    return Table("Summary across scenes, per method and parameters over the scenes it ran (success: finished; "
-                 "comparable: finished, on the path and not stalled; collision free: finished with no sample in "
-                 "contact): shifted geometric mean normalised to the best (1.0 = best; a cell that is not comparable "
-                 f"counts at {FAILURE_PENALTY:g} × the worst comparable value on its scene, so it is never best; "
-                 "shifts: 1 µm, 1e-3 rad/s, 1e-3 rad/m, 1 µs). Only metrics that do "
-                 "not depend on the sampling period are pooled across scenes of different periods: velocity "
-                 "variation (total variation of each revolute joint's velocity) and joint travel per metre of path "
-                 "stand in for the per-sample velocity fluctuation and RMS acceleration, which are compared within "
-                 "a scene only." + differ, header, rows)
 
 
 def _timing_conditions(timing: dict | None) -> str:
@@ -340,8 +277,87 @@ def diagnostics_table(cells: pd.DataFrame) -> Table | None:
                  ["method", "counter", "cells", "median", "smallest", "largest"], rows)
 
 
+APPENDIX = "appendix"  # the second file of a report with families: appendix.md and appendix.html
+
+
+def _claims_blocks(view: ResultsView, spatial: list[str]) -> list:
+    """The paper's claims, and the stepwise method's checks on the spatial scenes of the run."""
+    blocks: list = [Heading("The paper's claims")]
+    claims = evaluate_claims(view)
+    if all(c.verdict == MISSING for c in claims):
+        blocks.append(Paragraph("The paper's claims are judged on the paper's scenes, none of which this run has "
+                                "(the `paper` matrix has them)."))
+    else:
+        blocks.append(Table("Claims of Yao, Zhao & Huang (2010), tested on this run",
+                            ["#", "claim", "paper", "measured here", "verdict"],
+                            [[str(c.number), c.statement, c.paper, c.measured, c.verdict] for c in claims]))
+    checks = [c for c in spatial_checks(view, spatial) if c.verdict != MISSING]
+    if checks:
+        blocks.append(Heading("Beyond the paper: the stepwise method on spatial arms"))
+        blocks.append(Table(
+            "The stepwise method on spatial arms, one verdict per clause: with the analytic manifold it "
+            "tracks the full pose exactly (≤ 1e-9 m and rad at every sample, harness FK); it keeps every "
+            "link clear (coal) on this one scene, a single instance (the family drawn around the scene "
+            "gives the rate over many); the numeric manifold follows the same path (max |Δq| ≤ 1e-8); "
+            "per-step medians side by side, not judged",
+            ["scene", "analytic manifold", "tracks exactly", "every link clear", "numeric vs analytic",
+             "same path", "step time"],
+            [[c.scene, c.tracking, c.exact, c.clear, c.same_path, c.same, c.step_times] for c in checks]))
+    return blocks
+
+
+def _failure_blocks(cells: pd.DataFrame) -> list:
+    """The cells that did not finish ok (the first ``MAX_FAILURES_SHOWN``) and the knife-edge cells."""
+    blocks: list = [Heading("Failures")]
+    bad = cells[cells.status != "ok"].sort_values(["scene", "label", "repeat"])
+    if bad.empty:
+        blocks.append(Paragraph("Every cell finished ok."))
+    else:
+        shown = bad.head(MAX_FAILURES_SHOWN)
+        blocks.append(Table(f"Cells that did not finish ok ({len(bad)}"
+                            + (f"; the first {MAX_FAILURES_SHOWN} shown, the export has all)" if len(bad) > len(shown)
+                               else ")"), ["scene", "method", "repeat", "status", "message"],
+                            [[r.scene, r.label, str(r.repeat), r.status, r.message] for r in shown.itertuples()]))
+    return [*blocks, Heading("Knife-edge cells"), *knife_edge_blocks(cells)]
+
+
+def _figure_blocks(view: ResultsView, spatial: list[str], figdir: Path) -> list:
+    """The paper's figures redrawn from the store, and three views of each spatial scene."""
+    plan = [
+        (lambda p: figures.configurations(view, "paper-s1", p, "paper-s1, stepwise: configurations (Fig. 6)"),
+         "fig06_configurations_s1.png", "Configurations at every sample, S1 (paper Fig. 6)"),
+        (lambda p: figures.joint_angles(view, "paper-s1", p), "fig07_joint_angles_s1.png",
+         "Joint angles over time, S1 (paper Fig. 7)"),
+        (lambda p: figures.dmin_and_h(view, "paper-s1", p), "fig08_dmin_h_s1.png",
+         "d_min and H_v over time, S1 (paper Fig. 8)"),
+        (lambda p: figures.configurations(view, "paper-s2", p, "paper-s2, stepwise: configurations (Fig. 9)"),
+         "fig09_configurations_s2.png", "Configurations at every sample, S2 (paper Fig. 9)"),
+        (lambda p: figures.velocities_side_by_side(view, ("paper-s2", "paper-s2-lambda40"), p),
+         "fig10_11_velocities_s2.png", "Joint velocities at λ = 45 and λ = 40 (paper Figs 10, 11)"),
+        (lambda p: figures.configurations(view, "window", p, "window, stepwise: configurations (Fig. 14)"),
+         "fig14_configurations_window.png", "Configurations through the window (paper Fig. 14; reconstructed)"),
+        (lambda p: figures.gpm_errors(view, p), "fig15_gpm_error.png",
+         "GPM end-point error by sampling period (paper Fig. 15)"),
+        (lambda p: figures.step_times(view, "paper-timing", p), "step_times_timing.png",
+         "Per-step time by method, 200 parts (paper §5)"),
+    ]
+    for scene in spatial:
+        plan.append((lambda p, scene=scene: figures.three_views(
+            view, scene, p, f"{scene}, stepwise: the arm at {figures.SPATIAL_POSES} samples"),
+            f"three_views_{scene}.png", f"{scene}: obstacles, path and the stepwise arm in three views"))
+    blocks: list = [Heading("Figures")]
+    for draw, name, caption in plan:
+        path = draw(figdir / name)
+        if path is not None:
+            blocks.append(Figure(path, caption))
+    return blocks
+
+
 def build_report(directory: str | Path) -> tuple[Path, Path]:
-    """Write report.md, report.html and figures/ in ``directory``; returns the two paths."""
+    """Write report.md, report.html and figures/ in ``directory``; returns the two paths. A run with scene
+    families gets a second file, appendix.md and appendix.html: report.md opens with its answers and holds one
+    screen per family; the appendix every other table and figure. A run without families has no appendix (a
+    stale one from an earlier report is removed)."""
     directory = Path(directory)
     view = ResultsView(directory)
     created = False  # a figures/ folder this call made, removed if the report is not written
@@ -350,123 +366,76 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
         if cells.empty:
             raise RedbenchError(f"{directory / 'results.sqlite'}: the latest run (matrix {view.run['matrix']!r}) has "
                                 f"no cells; run a matrix that has cells first")
+        figdir = directory / "figures"
+        created = not figdir.exists()  # a report that fails removes a figures/ folder it made
+        figdir.mkdir(exist_ok=True)
         doc = Document(f"redbench report: {view.run['matrix']}")
         singles = [scene for scene in sorted(cells.scene.unique()) if family_of(scene) == scene]
         compared = [s for s in singles if cells[cells.scene == s].label.nunique() > 1]  # a scene with a choice
-        if compared:  # the answers first; what they are read from follows
+        families = family_section(cells, figdir, family_summaries(cells), view.run["environment"].get("margins"),
+                                  view)
+        if compared or families.answers:  # the answers first; what they are read from follows
             doc.add(Heading("What this run shows"))
-            doc.add(answers_table(cells, compared))
+            if compared:
+                doc.add(answers_table(cells, compared))
+            if families.answers:
+                doc.add(families.answers)
         doc.add(header_table(view, cells))
         if (directory / EXPLORER).is_file():
             doc.add(Link("The results explorer of this store (filters, sorting, every cell's series plotted, "
                          f"distributions per family or scene): {EXPLORER}, written by redbench explore DIR (run it "
                          "again where a copy of this folder has none)", EXPLORER))
-
-        doc.add(Heading("The paper's claims"))
-        claims = evaluate_claims(view)
-        if all(c.verdict == MISSING for c in claims):
-            doc.add(Paragraph("The paper's claims are judged on the paper's scenes, none of which this run has "
-                              "(the `paper` matrix has them)."))
-        else:
-            doc.add(Table("Claims of Yao, Zhao & Huang (2010), tested on this run",
-                          ["#", "claim", "paper", "measured here", "verdict"],
-                          [[str(c.number), c.statement, c.paper, c.measured, c.verdict] for c in claims]))
-        spatial = [scene for scene in sorted(cells.scene.unique())
-                   if family_of(scene) == scene and figures.is_spatial(scene)]
-        checks = [c for c in spatial_checks(view, spatial) if c.verdict != MISSING]
-        if checks:
-            doc.add(Heading("Beyond the paper: the stepwise method on spatial arms"))
-            doc.add(Table("The stepwise method on spatial arms, one verdict per clause: with the analytic manifold it "
-                          "tracks the full pose exactly (≤ 1e-9 m and rad at every sample, harness FK); it keeps every "
-                          "link clear (coal) on this one scene, a single instance (the family drawn around the scene "
-                          "gives the rate over many); the numeric manifold follows the same path (max |Δq| ≤ 1e-8); "
-                          "per-step medians side by side, not judged",
-                          ["scene", "analytic manifold", "tracks exactly", "every link clear", "numeric vs analytic",
-                           "same path", "step time"],
-                          [[c.scene, c.tracking, c.exact, c.clear, c.same_path, c.same, c.step_times] for c in checks]))
+        appendix_link = Link(f"The appendix ({APPENDIX}.md, {APPENDIX}.html): per family its strata, power, "
+                             "knife-edge, sensitivity and best-achievable tables and figures; the methods' own "
+                             "counters; the failed and knife-edge cells; the figures", f"{APPENDIX}.md",
+                             f"{APPENDIX}.html")
+        if families.summary:
+            doc.add(appendix_link)
+        spatial = [scene for scene in singles if figures.is_spatial(scene)]
+        for block in [*_claims_blocks(view, spatial), *families.summary]:  # a family's screen before the details
+            doc.add(block)
 
         doc.add(Heading("Summary"))
-        if not cells.empty:
-            doc.add(methods_table(view, cells))
-            departures = departures_table(view)
-            if departures is not None:
-                doc.add(departures)
-            doc.add(summary_table(cells))
-            flags = flags_paragraph(cells)
-            if flags is not None:
-                doc.add(flags)
-            like = like_for_like_table(view, cells)
-            if like is not None:
-                doc.add(like)
-            if singles:
-                doc.add(Heading("Per scene"))
-                for scene in singles:
-                    doc.add(scene_table(cells, scene))
-            best = best_achievable_blocks(view, cells)
-            if best:
-                doc.add(Heading("Best achievable"))
-                for block in best:
-                    doc.add(block)
-            reported = diagnostics_table(cells[cells.status == "ok"])
-            if reported:
-                doc.add(reported)
-        figdir = directory / "figures"
-        created = not figdir.exists()  # a report that fails removes a figures/ folder it made
-        figdir.mkdir(exist_ok=True)
-        margins = view.run["environment"].get("margins")
-        for block in family_section(cells, figdir, family_summaries(cells), margins, view):
-            doc.add(block)
-
-        doc.add(Heading("Failures"))
-        bad = cells[cells.status != "ok"].sort_values(["scene", "label", "repeat"]) if not cells.empty else cells
-        if bad.empty:
-            doc.add(Paragraph("Every cell finished ok."))
-        else:
-            shown = bad.head(MAX_FAILURES_SHOWN)
-            doc.add(Table(f"Cells that did not finish ok ({len(bad)}"
-                          + (f"; the first {MAX_FAILURES_SHOWN} shown, the export has all)" if len(bad) > len(shown)
-                             else ")"), ["scene", "method", "repeat", "status", "message"],
-                          [[r.scene, r.label, str(r.repeat), r.status, r.message] for r in shown.itertuples()]))
-
-        doc.add(Heading("Knife-edge cells"))
-        for block in knife_edge_blocks(cells):
-            doc.add(block)
-
-        doc.add(Heading("Figures"))
-        plan = [
-            (lambda p: figures.configurations(view, "paper-s1", p, "paper-s1, stepwise: configurations (Fig. 6)"),
-             "fig06_configurations_s1.png", "Configurations at every sample, S1 (paper Fig. 6)"),
-            (lambda p: figures.joint_angles(view, "paper-s1", p), "fig07_joint_angles_s1.png",
-             "Joint angles over time, S1 (paper Fig. 7)"),
-            (lambda p: figures.dmin_and_h(view, "paper-s1", p), "fig08_dmin_h_s1.png",
-             "d_min and H_v over time, S1 (paper Fig. 8)"),
-            (lambda p: figures.configurations(view, "paper-s2", p, "paper-s2, stepwise: configurations (Fig. 9)"),
-             "fig09_configurations_s2.png", "Configurations at every sample, S2 (paper Fig. 9)"),
-            (lambda p: figures.velocities_side_by_side(view, ("paper-s2", "paper-s2-lambda40"), p),
-             "fig10_11_velocities_s2.png", "Joint velocities at λ = 45 and λ = 40 (paper Figs 10, 11)"),
-            (lambda p: figures.configurations(view, "window", p, "window, stepwise: configurations (Fig. 14)"),
-             "fig14_configurations_window.png", "Configurations through the window (paper Fig. 14; reconstructed)"),
-            (lambda p: figures.gpm_errors(view, p), "fig15_gpm_error.png",
-             "GPM end-point error by sampling period (paper Fig. 15)"),
-            (lambda p: figures.step_times(view, "paper-timing", p), "step_times_timing.png",
-             "Per-step time by method, 200 parts (paper §5)"),
-        ]
-        for scene in spatial:
-            plan.append((lambda p, scene=scene: figures.three_views(
-                view, scene, p, f"{scene}, stepwise: the arm at {figures.SPATIAL_POSES} samples"),
-                f"three_views_{scene}.png", f"{scene}: obstacles, path and the stepwise arm in three views"))
-        for draw, name, caption in plan:
-            path = draw(figdir / name)
-            if path is not None:
-                doc.add(Figure(path, caption))
-        md, html_path = directory / "report.md", directory / "report.html"
-        write_atomically(md, lambda p: p.write_text(doc.markdown(directory)))
-        write_atomically(html_path, lambda p: p.write_text(doc.html()))
+        doc.add(methods_table(view, cells))
+        departures = departures_table(view)
+        if departures is not None:
+            doc.add(departures)
+        # with families, the pooled summary is over the hand-made scenes; each family has its own below
+        doc.add(summary_table(cells[cells.scene.isin(singles)] if families.summary and singles else cells))
+        for block in (flags_paragraph(cells), like_for_like_table(view, cells)):
+            if block is not None:
+                doc.add(block)
+        if singles:
+            doc.add(Heading("Per scene"))
+            for scene in singles:
+                doc.add(scene_table(cells, scene))
+        best = best_achievable_blocks(view, cells)
+        if best:
+            doc.add(Heading("Best achievable"))
+            for block in best:
+                doc.add(block)
+        appendix = Document(f"redbench report: {view.run['matrix']}, appendix") if families.summary else doc
+        if families.summary:
+            doc.add(appendix_link)
+            appendix.add(Link("The report (report.md, report.html): what this run shows, the claims, the summary and "
+                              "one screen per family", "report.md", "report.html"))
+        for block in families.appendix:
+            appendix.add(block)
+        reported = diagnostics_table(cells[cells.status == "ok"])
+        if reported:
+            appendix.add(reported)
+        for block in [*_failure_blocks(cells), *_figure_blocks(view, spatial, figdir)]:
+            appendix.add(block)
+        written = [("report", doc)] + ([(APPENDIX, appendix)] if appendix is not doc else [])
+        for name, document in written:
+            write_atomically(directory / f"{name}.md", lambda p, d=document: p.write_text(d.markdown(directory)))
+            write_atomically(directory / f"{name}.html", lambda p, d=document: p.write_text(d.html()))
+        if appendix is doc:
+            for suffix in (".md", ".html"):
+                (directory / f"{APPENDIX}{suffix}").unlink(missing_ok=True)
         created = False
-        return md, html_path
+        return directory / "report.md", directory / "report.html"
     finally:
         view.close()
         if created:
             shutil.rmtree(directory / "figures", ignore_errors=True)
-
-
