@@ -29,6 +29,11 @@ class Messages:
     def errors(self) -> list[str]:
         return [text for kind, text in self.console if kind == "error"] + self.exceptions
 
+    def warnings(self) -> list[str]:
+        """The page's warnings (Vega's among them); not the software GL driver's own performance notes
+        ("[.WebGL-…] GL Driver Message …"), which headless Chromium's SwiftShader prints about itself."""
+        return [text for kind, text in self.console if kind == "warning" and not text.startswith("[.WebGL-")]
+
 
 @contextmanager
 def browser():

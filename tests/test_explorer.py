@@ -76,7 +76,8 @@ def test_the_page_loads_without_console_errors_from_a_file_and_over_http(sites, 
     url = sites["index"].as_uri()
     for view in ("", "#groups/planar3r-near-path", "#compare", "#cell/0"):
         page, messages = open_page(chromium, url + view)
-        assert messages.errors() == [], view
+        page.wait_for_timeout(300)  # Vega's warnings come as its views render
+        assert messages.errors() == [] and messages.warnings() == [], view
         page.close()
     handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(sites["index"].parent))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)

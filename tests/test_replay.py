@@ -172,6 +172,23 @@ def test_a_second_cell_is_drawn_beside_the_first(site, chromium):
     page.close()
 
 
+@pytest.mark.parametrize("scene", ["panda-pose", "paper-s1"])
+def test_a_cell_page_opens_on_its_replay_without_a_warning(site, chromium, scene):
+    """The replay is the first thing under the cell's title, on the first screen (1400 × 1000), above its facts
+    and metrics (collapsed, one click to open) and the plots; neither the page nor Vega warns (an empty cursor
+    layer once gave every plot an infinite extent)."""
+    page, messages = _open_cell(chromium, site["index"], scene, "stepwise")
+    page.wait_for_function("() => Object.keys(window.explorer.views).length >= 6", timeout=30000)
+    top = lambda selector: page.evaluate(f"document.querySelector('{selector}').getBoundingClientRect().top")  # noqa: E731
+    assert top("#cell-title") < top("#cell-replay") < top("#cell-details") < top("#cell-plots")
+    assert top("#replay-canvas") < 400 and not page.evaluate("document.getElementById('cell-details').open")
+    assert not page.is_visible("#cell-metrics") and page.locator("#cell-metrics tbody tr").count() > 10
+    page.click("#cell-details summary")
+    assert page.is_visible("#cell-metrics")
+    assert messages.warnings() == [] and messages.errors() == []
+    page.close()
+
+
 def test_without_webgl_a_message_and_the_plots_unaffected(site, chromium):
     page = chromium.new_page(viewport={"width": 1400, "height": 1000})
     errors = []

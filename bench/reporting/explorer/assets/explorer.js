@@ -230,8 +230,11 @@
           { field: "stored", type: "quantitative", title: "stored (SI)", format: ".17~g" }],
       },
     }];
-    // the replay's cursor: a vertical rule at the shown sample (data "cursor", set by moveCursors)
-    layers.push({ data: { name: "cursor", values: [] },
+    // the replay's cursor: a vertical rule at the shown sample (data "cursor", set by moveCursors); at the first
+    // sample until the replay moves it (an empty data set would give the x scale an infinite extent)
+    const xField = o.x || "t";
+    const first = records.reduce((m, r) => (Number.isFinite(r[xField]) && r[xField] < m ? r[xField] : m), Infinity);
+    layers.push({ data: { name: "cursor", values: Number.isFinite(first) ? [{ [xField]: first }] : [] },
       mark: { type: "rule", color: "#444", strokeWidth: 1 },
       encoding: { x: { field: o.x || "t", type: "quantitative" } } });
     if (o.rules && o.rules.length) {
@@ -372,8 +375,9 @@
     }
     plots.push(["steps", lineSpec("time per step (the method's own step, stored)", all("steps"), "step time [µs]",
       { ...single, x: "step", xTitle: "step", format: "~s" })]);
+    // the replay opens the page (above the facts, collapsed, and the plots)
     const replayBox = el("div", { id: "cell-replay" });
-    box.append(replayBox);
+    clear($("cell-replay-slot")).append(replayBox);
     for (const [name, spec] of plots) await plot(box, name, spec);
     if (window.redbenchReplay) {
       // the robot's visual meshes (data/visual/ID.js), where its model file has them; without the file, the
@@ -399,6 +403,7 @@
     explorer.views = {};
     if (window.redbenchReplay) window.redbenchReplay.stop();
     clear($("cell-plots"));
+    clear($("cell-replay-slot"));
     const row = D.rows[id];
     const withBaseline = otherId === "baseline";
     const missingOther = withBaseline ? !baselineIds.has(id) : otherId !== undefined && !D.rows[otherId];
@@ -447,6 +452,8 @@
         values.map((v, i) => el("td", { class: "num", "data-value": v, "data-cell": "AB"[i], title: v === null ? null : String(v) },
           displayed(m.name, v))), el("td", { class: "stored-as" }, `${m.name} [${m.unit || "1"}]`)));
     }
+    $("cell-details-summary").textContent = `the cell's facts and its ${body.children.length} stored metrics ` +
+      `(status ${rows.map((r) => r[col.status]).join(" / ")}): click to ${$("cell-details").open ? "close" : "open"}`;
     const note = $("cell-series-note");
     const missing = rows.filter((r) => seriesFile(r) === null);
     if (missing.length) {
@@ -528,7 +535,7 @@
       encoding: {
         y: { field: "method", type: "nominal", title: null },
         x: { field: "value", type: "quantitative", title: metricTitle(metric),
-          scale: { type: log ? "log" : "linear", zero: false } },
+          scale: log ? { type: "log" } : { type: "linear", zero: false } },
       },
     };
     await plot(box, "distribution", spec);
