@@ -200,13 +200,27 @@ def methods_table(view: ResultsView, cells: pd.DataFrame) -> Table:
     origins = view.run["environment"].get("methods", {})
     summaries = view.run["environment"].get("method_summaries", {})
     rows = []
-    for (label, resolved, origin), _ in cells.groupby(["label", "resolved_params", "method_origin"], sort=True):
+    groups = cells.groupby(["label", "resolved_params", "method_origin"], sort=True)
+    sets_per_label = groups.size().groupby(level=0).size()
+    for (label, resolved, origin), g in groups:
         method = label.split(" ", 1)[0]
         rows.append([label, summaries.get(method, ""), resolved or "(not recorded)",
+                     _used_on(g.scene) if sets_per_label[label] > 1 else "every scene of the row",
                      origin or origins.get(method, "(not recorded)")])
     return Table("Methods: what each does (and, for a peer, what it cannot express), every parameter value used "
-                 "(defaults, the scene's and the matrix's) and where it came from",
-                 ["method", "what it is", "parameters used", "origin"], rows)
+                 "(defaults, the scene's and the matrix's) and where it came from; a row of the tables that ran with "
+                 "other values on other scenes (a scene's own default, such as GPM's gain on the planar scenes) has "
+                 "one line per set of values, with the scenes it was used on",
+                 ["method", "what it is", "parameters used", "used on", "origin"], rows)
+
+
+def _used_on(scenes: pd.Series, named: int = 4) -> str:
+    """The scenes a set of parameter values was used on, a family's instances counted under its name."""
+    unique = scenes.drop_duplicates()
+    families = unique.map(family_of)
+    parts = [name if (unique[families == name] == name).all() else f"{name} ({int((families == name).sum())} instances)"
+             for name in sorted(set(families))]
+    return ", ".join(parts[:named]) + (f" and {len(parts) - named} more" if len(parts) > named else "")
 
 
 def departures_table(view: ResultsView) -> Table | None:
