@@ -206,7 +206,7 @@ def _cmd_best(args: argparse.Namespace) -> int:
     from redbench.running.runner import check_workers
 
     def shown(row: dict) -> None:
-        scale, unit = (1e3, "mm") if row["objective"] == "max_min_clearance" else (1.0, "")
+        scale, unit = (1e3, "mm") if row["objective"].startswith("max_min_clearance") else (1.0, "")
         print(f"{row['scene']:<28} {row['objective']:<18} {row['value'] * scale:12.6g} {unit:<3} grid {row['grid']:>5} "
               f"bound {row['bound'] * scale:.3g}  {row['seconds']:.1f} s", flush=True)
 

@@ -17,13 +17,14 @@ from redbench.running.simulate import Trajectory, simulate
 from tests.test_bad_input_cli import S1_TEXT
 
 
-def _exhaustive(problem, thetas: list[np.ndarray], objective: str) -> float:
+def _exhaustive(problem, thetas: list[np.ndarray], objective: str, scale: float = 1.0) -> float:
     """Every sequence of the given θs values at samples 1 … N, each configuration from the manifold, kept only
-    if every joint's step is within its velocity limit: the best min clearance, or the least Σ H_v."""
+    if every joint's step is within ``scale`` times its velocity limit: the best min clearance (over every sample,
+    or over samples 1 … N), or the least Σ H_v."""
     robot = problem.robot
     manifold = robot.manifold(problem.task_space)
     branch = manifold.branch_of(problem.q0)
-    v_max = problem.limits.velocity
+    v_max = scale * problem.limits.velocity
     times = problem.samples.times
     ev = problem.distances()
     point = np.zeros(3)
@@ -42,7 +43,7 @@ def _exhaustive(problem, thetas: list[np.ndarray], objective: str) -> float:
             row.append(pt.q if pt.feasible and robot.within_limits(pt.q) else None)
         states.append(row)
     c0, h0 = measure(problem.q0)
-    best = -np.inf if objective == "max_min_clearance" else np.inf
+    best = -np.inf if objective.startswith("max_min") else np.inf
     for sequence in itertools.product(*(range(len(row)) for row in states)):
         qs = [problem.q0] + [states[k][i] for k, i in enumerate(sequence)]
         if any(q is None for q in qs):
@@ -53,15 +54,19 @@ def _exhaustive(problem, thetas: list[np.ndarray], objective: str) -> float:
         values = [measure(q) for q in qs[1:]]
         if objective == "max_min_clearance":
             best = max(best, min([c0] + [c for c, _ in values]))
+        elif objective == "max_min_clearance_after_q0":
+            best = max(best, min(c for c, _ in values))
         else:
             best = min(best, h0 + sum(h for _, h in values))
     return best
 
 
-@pytest.mark.parametrize("objective", ["max_min_clearance", "least_criterion"])
-def test_the_dynamic_programme_equals_exhaustive_search_on_a_short_path(tmp_path, objective):
+@pytest.mark.parametrize("scale", [1.0, 0.5])
+@pytest.mark.parametrize("objective", ["max_min_clearance", "max_min_clearance_after_q0", "least_criterion"])
+def test_the_dynamic_programme_equals_exhaustive_search_on_a_short_path(tmp_path, objective, scale):
     """S1 in 3 parts, 12 grid values of θ1 (and the 2 feasibility boundaries per sample) and a tight 2 rad/s
-    velocity limit on θ1 (so the step limits bind): 14³ sequences searched one by one."""
+    velocity limit on θ1 (so the step limits bind), and half of it (the sensitivity to an assumed limit): 14³
+    sequences searched one by one."""
     scene = tmp_path / "short.toml"
     scene.write_text(S1_TEXT.replace("parts = 10", "parts = 3").replace(
         "[criterion]", "[limits]\nvelocity = [2.0, 10.0, 10.0]\n\n[criterion]"))
@@ -70,15 +75,32 @@ def test_the_dynamic_programme_equals_exhaustive_search_on_a_short_path(tmp_path
     # the DP's states: 12 grid values and the feasibility boundaries between them (2 at each sample here)
     thetas = _states(problem, manifold, manifold.branch_of(problem.q0), np.linspace(-np.pi, np.pi, 12))[0]
     assert [len(t) for t in thetas] == [14, 14, 14]
-    dp = solve(problem, objective, 12)
-    assert dp.value == pytest.approx(_exhaustive(problem, thetas, objective), abs=1e-12)
+    dp = solve(problem, objective, 12, limit_scale=scale)
+    assert dp.value == pytest.approx(_exhaustive(problem, thetas, objective, scale), abs=1e-12)
     assert np.isfinite(dp.value)
+
+
+def test_on_s1_and_s2_the_optimum_after_q0_is_not_q0s_clearance():
+    """On S1 and S2 the plain max-min is q0's own clearance (every method's at sample 0), so its gap is 0 for
+    every method on the manifold; after q0 it is decided by the trajectory: 3.2575 mm on S1 and 11.0565 mm on S2 (a
+    40 000-point dynamic programme on the reference kinematics, computed without the suite), above q0's: within the
+    programme's convergence tolerance (0.1 mm of clearance), and not above the finer figure (a coarser grid holds
+    fewer trajectories)."""
+    from redbench.analysis.best_achievable import CLEARANCE_TOLERANCE_M
+
+    for scene, q0_clearance, after in (("paper-s1", 0.5385e-3, 3.2575e-3), ("paper-s2", 6.9108e-3, 11.0565e-3)):
+        problem = load_problem(scene)
+        plain = converged(problem, "max_min_clearance")
+        later = converged(problem, "max_min_clearance_after_q0")
+        assert plain.value == pytest.approx(q0_clearance, abs=1e-7) == pytest.approx(plain.clearance[0], abs=1e-7)
+        assert after - CLEARANCE_TOLERANCE_M <= later.value <= after + 1e-7
+        assert later.value > plain.value + 2e-3
 
 
 @pytest.mark.parametrize("scene", ["paper-s1", "paper-s2", "window"])
 def test_the_optimum_played_back_through_the_harness_gives_its_figures(scene):
     problem = load_problem(scene)
-    for objective in ("max_min_clearance", "least_criterion"):
+    for objective in ("max_min_clearance", "max_min_clearance_after_q0", "least_criterion"):
         optimum = solve(problem, objective, 200)
         n = len(optimum.q)
         series = harness_series(problem, Trajectory(problem.samples, optimum.q, np.zeros(n)), np.zeros(n))
@@ -86,6 +108,8 @@ def test_the_optimum_played_back_through_the_harness_gives_its_figures(scene):
         assert np.all(steps <= optimum.velocity_limits + 1e-9)  # the step limits it claims to obey
         if objective == "max_min_clearance":
             assert series.clearance.min() == pytest.approx(optimum.value, abs=1e-12)
+        elif objective == "max_min_clearance_after_q0":
+            assert series.clearance[1:].min() == pytest.approx(optimum.value, abs=1e-12)
         else:
             assert series.h.sum() == pytest.approx(optimum.value, rel=1e-12, abs=1e-12)
 
@@ -151,7 +175,8 @@ def test_redbench_best_stores_the_optima_and_the_report_shows_every_gap(tmp_path
     run_matrix(load_matrix(matrix), tmp_path / "out", progress=False)
     assert main(["best", str(tmp_path / "out")]) == 0
     printed = capsys.readouterr().out
-    assert "panda-spheres" in printed and "not available" in printed and "2 optima stored" in printed
+    # paper-s2's three objectives, and again at 0.2 and 0.5 of its assumed velocity limits
+    assert "panda-spheres" in printed and "not available" in printed and "9 optima stored" in printed
     store = Store(tmp_path / "out", readonly=True)
     optima = {(o["scene"], o["objective"]): o for o in store.optima()}
     cells = {c["method"]: c for c in store.cells() if c["scene"] == "paper-s2"}
@@ -181,7 +206,7 @@ def test_a_familys_gap_to_the_best_achievable_is_reported(tmp_path):
                       'methods = ["stepwise", "gpm"]\nseries = 0\n')
     run_matrix(load_matrix(matrix), tmp_path / "out", progress=False)
     rows = store_optima(tmp_path / "out", instances=6)
-    assert sum("value" in r for r in rows) == 12  # 6 instances × 2 objectives
+    assert sum("value" in r for r in rows) == 18  # 6 instances × 3 objectives (a family's: no sensitivity)
     store = Store(tmp_path / "out", readonly=True)
     best = {o["scene"]: o["value"] for o in store.optima() if o["objective"] == "max_min_clearance"}
     gaps = [best[c["scene"]] - c["metrics"]["min_clearance_m"] for c in store.cells() if c["method"] == "stepwise"]
@@ -304,7 +329,7 @@ def _scripted_convergence(monkeypatch, values: dict[int, float]):
         def refined(self):
             return Level()
 
-    def solve(problem, objective, grid, landscape):
+    def solve(problem, objective, grid, landscape, limit_scale=1.0):
         return ba.Optimum(objective, values[grid], grid, float("nan"), np.zeros((1, 1)), np.zeros(1), np.zeros(1),
                           np.zeros(1), "test")
 

@@ -39,11 +39,21 @@ def test_limit_ratios_by_hand():
     ratios = limit_ratios(t, q, limits)
     assert ratios["velocity"] == pytest.approx(2.0) and ratios["acceleration"] == pytest.approx(3.0)
     assert ratios["jerk"] == pytest.approx(0.0, abs=1e-9)
+    # from rest to rest: velocities 0, 0.3, 0.9, …, 5.7, 0; accelerations 3, 6, …, 6, then the stop −5.7/0.1 = −57;
+    # jerks (6 − 3)/0.1 = 30, 0, …, then (−57 − 6)/0.1 = −630: against 2 and 1, 28.5 and 630
+    from_rest = limit_ratios(t, q, limits, from_rest=True)
+    assert from_rest["velocity"] == pytest.approx(2.0) and from_rest["acceleration"] == pytest.approx(28.5)
+    assert from_rest["jerk"] == pytest.approx(630.0)
     metrics = executability_metrics(t, q, limits)
     assert metrics["executable_as_timed"] == 0.0 and metrics["speed_limit_ratio"] == pytest.approx(2.0)
-    # within every limit: executable
+    assert metrics["acceleration_limit_ratio"] == pytest.approx(28.5)
+    assert metrics["acceleration_limit_ratio_in_motion"] == pytest.approx(3.0)
+    assert metrics["jerk_limit_ratio_in_motion"] == pytest.approx(0.0, abs=1e-9)
+    # a tenth of it is within every limit between the samples, but its stop (0.57 rad/s in 0.1 s: 5.7 rad/s²,
+    # 2.85 × the limit) is not: executable in motion, not rest to rest
     slow = executability_metrics(t, q * 0.1, limits)
-    assert slow["executable_as_timed"] == 1.0 and slow["acceleration_limit_ratio"] == pytest.approx(0.3)
+    assert slow["executable_in_motion"] == 1.0 and slow["acceleration_limit_ratio_in_motion"] == pytest.approx(0.3)
+    assert slow["executable_as_timed"] == 0.0 and slow["acceleration_limit_ratio"] == pytest.approx(2.85)
     # without acceleration limits: the ratio that can be computed, no verdict, no time-optimal duration
     speed_only = executability_metrics(t, q, JointLimits("one", velocity=np.array([2.85])))
     assert set(speed_only) == {"speed_limit_ratio"}
@@ -136,3 +146,39 @@ def test_finite_differences_on_uneven_samples_by_hand():
     np.testing.assert_allclose(d["velocity"][:, 0], [10.0, 5.0, 20.0 / 3.0])
     np.testing.assert_allclose(d["acceleration"][:, 0], [-25.0, (20.0 / 3.0 - 5.0) / 0.3])
     np.testing.assert_allclose(d["jerk"][:, 0], [((20.0 / 3.0 - 5.0) / 0.3 + 25.0) / 0.3])
+
+
+def test_a_trajectory_that_starts_at_speed_is_charged_for_its_start():
+    """q = t on one joint from the first sample, dt = 0.1 s over 1 s: 1 rad/s between every pair of samples and no
+    acceleration between them, so in motion it is within v = 2, a = 5; from rest it must reach 1 rad/s in one period
+    (1 / 0.1 = 10 rad/s², 2 × the limit) and stop the same way: not executable as timed. TOPP-RA, rest to rest, needs
+    d/v + v/a = 0.5 + 0.4 = 0.9 s for the 1 rad (closed form), below the scene's 1 s."""
+    t = np.linspace(0.0, 1.0, 11)
+    q = t[:, None].copy()
+    limits = JointLimits("one", velocity=np.array([2.0]), acceleration=np.array([5.0]))
+    metrics = executability_metrics(t, q, limits)
+    assert metrics["executable_in_motion"] == 1.0 and metrics["acceleration_limit_ratio_in_motion"] == 0.0
+    assert metrics["executable_as_timed"] == 0.0 and metrics["acceleration_limit_ratio"] == pytest.approx(2.0)
+    assert metrics["time_optimal_duration_s"] == pytest.approx(rest_to_rest(1.0, 2.0, 5.0), rel=1e-4)
+
+
+def test_the_durations_grid_is_refined_until_its_printed_digits_hold():
+    """A zig-zag joint path (the shape of a stepwise trajectory's small corrections): on 1000 points TOPP-RA's
+    duration is 1.2 % high (2.575 s against 2.532 s on 16000 points); the refined one is the duration on the grid
+    it returns, the last doubling moved it by less than half a unit of its third digit (0.005 s), and it is
+    within that of the 16000-point duration. A straight move needs no refinement beyond the first doubling (it
+    agrees with the closed form to 1e-5)."""
+    from redbench.running.executability import refined_time_optimal_duration
+
+    t = np.linspace(0.0, 2.0, 151)
+    q = np.column_stack([0.8 * t + 0.003 * np.sin(2 * np.pi * 15 * t), 0.3 * np.cos(3 * t)])
+    velocity, acceleration = np.array([1.5, 1.5]), np.array([8.0, 8.0])
+    duration, points = refined_time_optimal_duration(t, q, velocity, acceleration)
+    coarse = time_optimal_duration(t, q, velocity, acceleration, 1000)
+    finest = time_optimal_duration(t, q, velocity, acceleration, 16000)
+    assert points > 2000 and coarse - finest > 0.01 * finest
+    assert duration == time_optimal_duration(t, q, velocity, acceleration, points)
+    assert abs(time_optimal_duration(t, q, velocity, acceleration, points // 2) - duration) < 0.005
+    assert abs(duration - finest) < 0.005
+    straight, straight_points = refined_time_optimal_duration(t, (0.75 * t)[:, None], np.array([1.0]), np.array([1.0]))
+    assert straight_points == 2000 and straight == pytest.approx(2.5, rel=1e-5)

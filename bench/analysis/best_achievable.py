@@ -14,8 +14,18 @@ q0's branch b, from q0 (k = 0), over a grid θ_1 … θ_M spanning the self-moti
   else its URDF's; ``Problem.limits``);
 * **max-min clearance**: ``V_k(i) = min(c_k,i, max_{i'} V_k−1(i'))`` over allowed i', c the harness's coal
   clearance (``DistanceEvaluator.measure``), the best value ``max_i V_N(i)``;
+* **max-min clearance after q0** (``max_min_clearance_after_q0``): the same over the samples k = 1 … N, q0's own
+  clearance left out (``V_1(i) = c_1,i``). Every method starts at q0, so where q0 is the closest approach (S1
+  and S2) the plain max-min is q0's clearance, the same for every method, and its gap cannot separate them;
+  after q0 it is decided by what the methods choose;
 * **least criterion**: ``W_k(i) = H_k,i + min_{i'} W_k−1(i')``, H_v of Eq. 5 at the harness's d_min,
-  summed over the samples k = 0 … N, the best value ``min_i W_N(i)``.
+  summed over the samples k = 0 … N, the best value ``min_i W_N(i)`` (H_v at q0, the same for every method, is
+  its first term: the reports give Σ H_v after q0 beside it).
+
+**Sensitivity to the limits.** Every transition obeys the velocity limits; where a robot's are assumed, not
+published (the planar robots'), ``limit_scale`` solves the same programme at a fraction of them
+(``redbench best`` stores 0.2 and 0.5 of them beside, as ``OBJECTIVE@0.2``: 2 and 5 rad/s on the planar 3R), so a
+report shows how the optima and the gaps move with the assumption.
 
 The first grid resolves the self-motion joint's largest step: its spacing is at most half of
 ``min_k v_s (t_k − t_k−1)`` (at least ``START_GRID`` values); a coarser grid cannot move θs by less than a whole
@@ -42,7 +52,8 @@ MAX_GRID = 3200
 AGREEMENTS = 2  # converged when each of the last two refinements changed the optimum by less than the tolerance
 CLEARANCE_TOLERANCE_M = 1e-4
 RELATIVE_TOLERANCE = 0.01
-OBJECTIVES = ("max_min_clearance", "least_criterion")
+OBJECTIVES = ("max_min_clearance", "max_min_clearance_after_q0", "least_criterion")
+CLEARANCE_OBJECTIVES = ("max_min_clearance", "max_min_clearance_after_q0")
 
 
 @dataclass(frozen=True)
@@ -66,12 +77,20 @@ class NotAvailable(Exception):
     """The scene's task leaves no 1-D analytic self-motion manifold: no best achievable here."""
 
 
-def velocity_limits(problem) -> tuple[np.ndarray, str]:
-    """The per-joint velocity limits the optimum obeys (SI) and where they come from."""
+def velocity_limits(problem, scale: float = 1.0) -> tuple[np.ndarray, str]:
+    """The per-joint velocity limits the optimum obeys (SI), ``scale`` times the robot's (or the scene's), and
+    where they come from."""
     limits = getattr(problem, "limits", None)
     if limits is not None and limits.velocity is not None:
-        return np.asarray(limits.velocity, float), limits.sources.get("velocity", "robot limits file")
-    return np.asarray(problem.robot.v_max, float), "the URDF's velocity limits"
+        v, source = np.asarray(limits.velocity, float), limits.sources.get("velocity", "robot limits file")
+    else:
+        v, source = np.asarray(problem.robot.v_max, float), "the URDF's velocity limits"
+    return (v, source) if scale == 1.0 else (scale * v, f"{scale:g} × {source}")
+
+
+def assumed_limits(problem) -> bool:
+    """Whether the velocity limits the optimum obeys are assumed, not published (their source says so)."""
+    return "assumed" in velocity_limits(problem)[1]
 
 
 SECTIONS, SECTION_ROUNDS = 64, 9  # a feasibility boundary between two grid points, found to spacing / 64^9 (2^-54)
@@ -209,9 +228,11 @@ def _landscape(problem, grid_points: int) -> tuple[Landscape, int | None]:
     return Landscape(problem, manifold, manifold.branch_of(problem.q0), grid), _joint_of(manifold)
 
 
-def solve(problem, objective: str, grid_points: int, landscape: Landscape | None = None) -> Optimum:
+def solve(problem, objective: str, grid_points: int, landscape: Landscape | None = None,
+          limit_scale: float = 1.0) -> Optimum:
     """The dynamic programme of the module docstring on ``grid_points`` values of θs (and the feasibility
-    boundaries between them), or on ``landscape``'s grid where given."""
+    boundaries between them), or on ``landscape``'s grid where given, within ``limit_scale`` times the velocity
+    limits."""
     if objective not in OBJECTIVES:
         raise ValueError(f"objective {objective!r}; valid: {', '.join(OBJECTIVES)}")
     robot = problem.robot
@@ -220,15 +241,16 @@ def solve(problem, objective: str, grid_points: int, landscape: Landscape | None
     else:
         s = _joint_of(landscape.manifold)
     grid_points = len(landscape.grid)
-    v_max, source = velocity_limits(problem)
+    v_max, source = velocity_limits(problem, limit_scale)
     times = problem.samples.times
     thetas, q, clearance, h, (c0, h0) = landscape.states()
     n = len(times)
-    maximise = objective == "max_min_clearance"
+    maximise = objective in CLEARANCE_OBJECTIVES
     worst = -np.inf if maximise else np.inf
-    # k = 1: from q0 itself
+    # k = 1: from q0 itself (whose clearance counts in the plain max-min only)
     step = np.all(np.abs(q[0] - problem.q0) <= v_max * (times[1] - times[0]) + 1e-12, axis=1)
-    value = np.where(step, np.minimum(c0, clearance[0]) if maximise else h0 + h[0], worst)
+    first = {"max_min_clearance": np.minimum(c0, clearance[0]), "max_min_clearance_after_q0": clearance[0]}
+    value = np.where(step, first[objective] if maximise else h0 + h[0], worst)
     backs = []
     for k in range(1, n - 1):  # states of sample k + 1 from those of sample k
         dt = times[k + 1] - times[k]
@@ -294,14 +316,14 @@ def grid_levels(start: int = START_GRID, largest: int = MAX_GRID) -> list[int]:
     return levels
 
 
-def first_grid(problem, start: int = START_GRID, largest: int = MAX_GRID) -> int:
+def first_grid(problem, start: int = START_GRID, largest: int = MAX_GRID, limit_scale: float = 1.0) -> int:
     """The first grid's size: ``start``, or more where its spacing would exceed half the self-motion joint's
-    smallest per-sample step ``v_s Δt`` (at most ``largest``)."""
+    smallest per-sample step ``v_s Δt`` (at most ``largest``), at ``limit_scale`` times the velocity limits."""
     manifold = problem.robot.manifold(problem.task_space)
     if manifold is None or self_motion_dimension(manifold) != 1:
         return start
     s = _joint_of(manifold)
-    v_max, _ = velocity_limits(problem)
+    v_max, _ = velocity_limits(problem, limit_scale)
     # θs not a joint (the arm angle): the slowest joint's step, a heuristic (|dq/dψ| is about 1 on the iiwa)
     step = float((v_max[s] if s is not None else np.min(v_max)) * np.min(np.diff(problem.samples.times)))
     low, high = self_motion_bounds(manifold, problem.robot.q_lower, problem.robot.q_upper)
@@ -311,13 +333,15 @@ def first_grid(problem, start: int = START_GRID, largest: int = MAX_GRID) -> int
 
 
 def converged(problem, objective: str, start: int | None = None, largest: int = MAX_GRID,
-              landscapes: list | None = None) -> Optimum:
+              landscapes: list | None = None, limit_scale: float = 1.0) -> Optimum:
     """:func:`solve` on the grids of :func:`grid_levels` until two levels agree within the tolerance (or
-    ``largest`` is reached), from :func:`first_grid` points unless ``start`` is given; the result carries the
-    last change as its ``bound``. ``landscapes`` (a list, filled level by level) lets a second objective reuse
-    the first one's states."""
+    ``largest`` is reached), from :func:`first_grid` points unless ``start`` is given, within ``limit_scale``
+    times the velocity limits; the result carries the last change as its ``bound``. ``landscapes`` (a list,
+    filled level by level) lets another objective at the same first grid reuse the first one's states."""
     landscapes = [] if landscapes is None else landscapes
-    start = first_grid(problem, largest=largest) if start is None else start
+    start = first_grid(problem, largest=largest, limit_scale=limit_scale) if start is None else start
+    if landscapes and len(landscapes[0].grid) != start:
+        landscapes = []  # another first grid (other limits): other states
 
     def level(i: int) -> Landscape:
         while len(landscapes) <= i:
@@ -325,14 +349,14 @@ def converged(problem, objective: str, start: int | None = None, largest: int = 
         return landscapes[i]
 
     levels = grid_levels(start, largest)
-    values = [solve(problem, objective, levels[0], level(0))]
+    values = [solve(problem, objective, levels[0], level(0), limit_scale)]
     for i in range(1, len(levels)):
-        values.append(solve(problem, objective, levels[i], level(i)))
+        values.append(solve(problem, objective, levels[i], level(i), limit_scale))
         changes = [abs(a.value - b.value) for a, b in zip(values[-1 - AGREEMENTS:-1], values[-AGREEMENTS:])]
         if len(changes) < AGREEMENTS:
             continue
         tolerance = max(RELATIVE_TOLERANCE * abs(values[-1].value),
-                        CLEARANCE_TOLERANCE_M if objective == "max_min_clearance" else 0.0)
+                        CLEARANCE_TOLERANCE_M if objective in CLEARANCE_OBJECTIVES else 0.0)
         if max(changes) <= tolerance:
             break
     if len(values) == 1:
@@ -341,7 +365,7 @@ def converged(problem, objective: str, start: int | None = None, largest: int = 
     return Optimum(**{**values[-1].__dict__, "bound": bound})
 
 
-def _cache_path(problem, objective: str) -> Path | None:
+def _cache_path(problem, objective: str, limit_scale: float = 1.0) -> Path | None:
     """The disk cache file of a scene's optimum: keyed by the scene's content, the objective, the velocity
     limits and the sources the draw of states depends on (``redbench.problem``, ``redbench.robots``, this
     module, the library versions); None when the cache is off (``REDBENCH_CACHE_DIR=""``)."""
@@ -350,7 +374,7 @@ def _cache_path(problem, objective: str) -> Path | None:
     folder = cache_dir()
     if folder is None:
         return None
-    v_max, _ = velocity_limits(problem)
+    v_max, _ = velocity_limits(problem, limit_scale)
     digest = hashlib.sha256()
     for part in (problem.scene.content, objective.encode(), v_max.tobytes(), generator_digest().encode(),
                  Path(__file__).read_bytes()):
@@ -358,10 +382,11 @@ def _cache_path(problem, objective: str) -> Path | None:
     return folder.parent / "optimum" / f"{digest.hexdigest()[:24]}.json"
 
 
-def best_achievable(problem, objective: str, landscapes: list | None = None) -> Optimum:
+def best_achievable(problem, objective: str, landscapes: list | None = None, limit_scale: float = 1.0) -> Optimum:
     """:func:`converged`, kept on disk per scene content (a second report reads it back in milliseconds);
-    ``landscapes`` as there, shared by the objectives of one scene."""
-    path = _cache_path(problem, objective)
+    ``landscapes`` as there, shared by the objectives of one scene; within ``limit_scale`` times the velocity
+    limits."""
+    path = _cache_path(problem, objective, limit_scale)
     if path is not None and path.is_file():
         try:
             data = json.loads(path.read_text())
@@ -370,7 +395,7 @@ def best_achievable(problem, objective: str, landscapes: list | None = None) -> 
                            np.array(data["velocity_limits"], float), data["limits_source"])
         except (OSError, ValueError, KeyError):
             pass  # a damaged file: computed again
-    optimum = converged(problem, objective, landscapes=landscapes)
+    optimum = converged(problem, objective, landscapes=landscapes, limit_scale=limit_scale)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = path.with_suffix(".partial")

@@ -4,12 +4,17 @@ the cells; kept apart from the dynamic programme so that an edit here keeps the 
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from pathlib import Path
 
 import numpy as np
 
-from redbench.analysis.best_achievable import OBJECTIVES, NotAvailable, best_achievable
+from redbench.analysis.best_achievable import OBJECTIVES, NotAvailable, assumed_limits, best_achievable
+
+# where a scene's velocity limits are assumed (not published), its optima are also stored at these fractions of
+# them, as OBJECTIVE@SCALE (hand-made scenes only: a family's instances share their robot's assumption)
+SENSITIVITY_SCALES = (0.2, 0.5)
 
 
 def _scene_paths(run: dict | None, names: set[str]) -> tuple[dict[str, str], str]:
@@ -44,18 +49,26 @@ def _optima_of(scene: str, source: str) -> list[dict]:
         problem = load_problem(source)
     except RedbenchError as exc:
         return [{"scene": scene, "objective": "–", "reason": f"cannot load the scene: {exc}"}]
+    from redbench.problem.instance_names import family_of
+
     digest = hashlib.sha256(problem.scene.content).hexdigest()[:16]
-    landscapes: list = []  # the states, computed once for both objectives
     out = []
-    for objective in OBJECTIVES:
-        start = time.perf_counter()
-        try:
-            optimum = best_achievable(problem, objective, landscapes)
-        except NotAvailable as exc:
-            out.append({"scene": scene, "objective": objective, "reason": str(exc)})
-            break
-        out.append({"scene": scene, "objective": objective, "digest": digest, "optimum": optimum,
-                    "seconds": time.perf_counter() - start})
+    scales = [1.0]
+    for scale in scales:
+        landscapes: list = []  # the states, computed once for every objective at these limits
+        for objective in OBJECTIVES:
+            start = time.perf_counter()
+            try:
+                optimum = best_achievable(problem, objective, landscapes, limit_scale=scale)
+            except NotAvailable as exc:
+                out.append({"scene": scene, "objective": objective, "reason": str(exc)})
+                return out
+            name = objective if scale == 1.0 else f"{objective}@{scale:g}"
+            out.append({"scene": scene, "objective": name, "digest": digest,
+                        "optimum": dataclasses.replace(optimum, objective=name),
+                        "seconds": time.perf_counter() - start})
+        if scale == 1.0 and family_of(scene) == scene and assumed_limits(problem):
+            scales.extend(SENSITIVITY_SCALES)
     return out
 
 

@@ -83,18 +83,30 @@ def cell_gaps(cells: pd.DataFrame, optima: dict[str, dict], view=None) -> pd.Dat
         error = float(r.max_tracking_error_m)
         turn, speed = (_number(getattr(r, name, None)) for name in ("max_orientation_error_rad", "speed_limit_ratio"))
         if error > EXACT_TRACKING_M or turn > EXACT_TRACKING_M:
-            why = f"NO: off the path by {error * 1e3:.3g} mm (not on the manifold; it may pass the best)"
-        elif not speed <= 1 + 1e-9:
+            off = f"NO: off the path by {error * 1e3:.3g} mm (not on the manifold; it may pass the best)"
+        else:
+            off = _off_branch(view, r, manifolds)
+        if off is None and not speed <= 1 + 1e-9:
             why = f"NO: {speed:.3g} × the speed limit (it may pass the best)"
         else:
-            why = _off_branch(view, r, manifolds) or "yes"
+            why = off or "yes"
         sum_h = _number(getattr(r, "sum_H", None))
+        after = best.get("max_min_clearance_after_q0")
+        mine_after = _number(getattr(r, "min_clearance_after_q0_m", None))
+        # H_v at q0 is the same for every method and the optimum (its first term): Σ H_v after q0 is Σ H_v − it
+        h0 = float(crit["h"][0]) if len(crit.get("h", ())) else float("nan")
+        best_after_h = crit["value"] - h0
         rows.append({"scene": r.scene, "label": r.label, "min_clearance_m": float(r.min_clearance_m),
                      "gap_m": clear["value"] - float(r.min_clearance_m), "sum_H": sum_h,
                      "h_ratio": sum_h / crit["value"] if crit["value"] else float("nan"),
+                     "min_clearance_after_q0_m": mine_after,
+                     "gap_after_q0_m": after["value"] - mine_after if after else float("nan"),
+                     "h_ratio_after_q0": (sum_h - h0) / best_after_h if best_after_h > 0 else float("nan"),
+                     "speed_limit_ratio": speed, "on_branch": off is None,
                      "comparable": why == "yes", "why": why, "bound_m": clear["bound"]})
     return pd.DataFrame(rows, columns=["scene", "label", "min_clearance_m", "gap_m", "sum_H", "h_ratio",
-                                       "comparable", "why", "bound_m"])
+                                       "min_clearance_after_q0_m", "gap_after_q0_m", "h_ratio_after_q0",
+                                       "speed_limit_ratio", "on_branch", "comparable", "why", "bound_m"])
 
 
 def best_achievable_blocks(view, cells: pd.DataFrame) -> list:
@@ -105,37 +117,99 @@ def best_achievable_blocks(view, cells: pd.DataFrame) -> list:
     blocks = []
     for scene in sorted(optima):
         clear, crit = optima[scene]["max_min_clearance"], optima[scene]["least_criterion"]
+        after = optima[scene].get("max_min_clearance_after_q0")
+        h0 = float(crit["h"][0])
         mine = gaps[gaps.scene == scene]
-        rows = [[g.label, f"{g.min_clearance_m * 1e3:.4g}", f"{g.gap_m * 1e3:.3g}", f"{g.sum_H:.4g}",
-                 "–" if g.h_ratio != g.h_ratio else f"{g.h_ratio:.3g}", g.why]
+        rows = [[g.label, f"{g.min_clearance_m * 1e3:.4g}", f"{g.gap_m * 1e3:.3g}",
+                 _mm(g.min_clearance_after_q0_m, 4), _mm(g.gap_after_q0_m, 3), f"{g.sum_H:.4g}",
+                 _ratio(g.h_ratio), _ratio(g.h_ratio_after_q0), g.why]
                 for g in mine.groupby("label", sort=True).first().reset_index().itertuples(index=False)]
         others = sorted(set(cells[(cells.scene == scene) & (cells.status == "ok")].label) - set(mine.label))
-        rows += [[label, "–", "–", "–", "–", "other samples (its own period): not compared"] for label in others]
+        rows += [[label, *(["–"] * 7), "other samples (its own period): not compared"] for label in others]
+        after_text = ("" if after is None else f"; after q0 (q0's own clearance, {clear['clearance'][0] * 1e3:.4g} mm, "
+                      f"left out: every method shares it) {after['value'] * 1e3:.4g} mm (grid {after['grid']}, bound "
+                      f"{after['bound'] * 1e3:.2g} mm)")
         blocks.append(Table(
             f"Scene {scene}: the best achievable on its 1-D self-motion manifold (dynamic programming over a θs grid "
             f"on q0's branch, every joint's step within its velocity limit, {clear['limits_source']}): min clearance "
-            f"{clear['value'] * 1e3:.4g} mm (grid {clear['grid']}, bound {clear['bound'] * 1e3:.2g} mm), Σ H_v "
-            f"{crit['value']:.4g} (grid {crit['grid']}, bound {crit['bound']:.2g}); each method's gap (best − its min "
-            "clearance) and its Σ H_v over the best's. The optimum knows the whole path in advance; no method does",
-            ["method", "min clearance [mm]", "gap to best [mm]", "Σ H_v", "Σ H_v / best",
+            f"{clear['value'] * 1e3:.4g} mm (grid {clear['grid']}, bound {clear['bound'] * 1e3:.2g} mm){after_text}; "
+            f"Σ H_v {crit['value']:.4g} (grid {crit['grid']}, bound {crit['bound']:.2g}), of which H_v at q0 "
+            f"{h0:.4g}, the same for every method, so Σ H_v after q0 {crit['value'] - h0:.4g}; each method's gaps "
+            "(best − its min clearance, over every sample and after q0) and its Σ H_v over the best's, with and "
+            "without q0's term. The optimum knows the whole path in advance; no method does",
+            ["method", "min clearance [mm]", "gap to best [mm]", "min clearance after q0 [mm]",
+             "gap after q0 [mm]", "Σ H_v", "Σ H_v / best", "Σ H_v / best, after q0",
              "comparable (on the manifold, on q0's branch, within the step limits)"], rows))
+        sensitivity = sensitivity_table(scene, optima[scene], mine)
+        if sensitivity is not None:
+            blocks.append(sensitivity)
     if len(optima) > 1 and not gaps.empty:
         rows = []
         for label, g in sorted(gaps.groupby("label"), key=lambda kv: kv[0]):
             comparable = g[g.comparable]
+            after = comparable.gap_after_q0_m.dropna()
             rows.append([label, str(g.scene.nunique()), str(len(comparable)),
                          f"{np.median(comparable.gap_m) * 1e3:.3g}" if len(comparable) else "–",
+                         f"{np.median(after) * 1e3:.3g}" if len(after) else "–",
                          f"{np.median(g.gap_m) * 1e3:.3g}", f"{np.nanmedian(g.h_ratio):.3g}"
-                         if g.h_ratio.notna().any() else "–"])
+                         if g.h_ratio.notna().any() else "–",
+                         f"{np.nanmedian(g.h_ratio_after_q0):.3g}" if g.h_ratio_after_q0.notna().any() else "–"])
         blocks.append(Table("Gap to the best achievable over the scenes that have one: per method the scenes, how "
-                            "many of its cells are comparable, the median gap over those and over all (flagged "
-                            "ones included), and the median Σ H_v over the best's",
+                            "many of its cells are comparable, the median gap over those (over every sample and "
+                            "after q0) and over all (flagged ones included), and the median Σ H_v over the best's "
+                            "(with and without q0's term)",
                             ["method", "scenes", "comparable cells", "median gap, comparable [mm]",
-                             "median gap, all [mm]", "median Σ H_v / best"], rows))
+                             "median gap after q0, comparable [mm]", "median gap, all [mm]", "median Σ H_v / best",
+                             "median Σ H_v / best, after q0"], rows))
     return blocks
 
 
 AT_BEST_M = 1e-4  # a comparable cell within 0.1 mm of the best achievable min clearance is "at the best"
+
+
+def _mm(value: float, digits: int) -> str:
+    return "–" if value != value else f"{value * 1e3:.{digits}g}"
+
+
+def _ratio(value: float) -> str:
+    return "–" if value != value else f"{value:.3g}"
+
+
+def sensitivity_table(scene: str, optima: dict, gaps: pd.DataFrame) -> Table | None:
+    """Where the scene's velocity limits are assumed (``redbench best`` stored its optima at fractions of them,
+    ``OBJECTIVE@SCALE``): per fraction, the optima and each method's gap after q0; a method faster than the
+    fraction allows (its speed limit ratio above it) is not comparable there and is marked. None where there are
+    no such optima."""
+    scales = sorted({float(name.split("@")[1]) for name in optima if "@" in name})
+    if not scales:
+        return None
+    columns = [*scales, 1.0]
+
+    def optimum(objective: str, scale: float):
+        return optima.get(objective if scale == 1.0 else f"{objective}@{scale:g}")
+
+    rows = []
+    for objective, what in (("max_min_clearance", "best min clearance [mm]"),
+                            ("max_min_clearance_after_q0", "best min clearance after q0 [mm]")):
+        rows.append([what, *(_mm(o["value"], 4) if (o := optimum(objective, x)) else "–" for x in columns)])
+    crit = [optimum("least_criterion", x) for x in columns]
+    rows.append(["best Σ H_v after q0", *(f"{o['value'] - o['h'][0]:.4g}" if o else "–" for o in crit)])
+    for g in gaps.groupby("label", sort=True).first().reset_index().itertuples(index=False):
+        cells = []
+        for x in columns:
+            o = optimum("max_min_clearance_after_q0", x)
+            if o is None or g.min_clearance_after_q0_m != g.min_clearance_after_q0_m:
+                cells.append("–")
+                continue
+            gap = (o["value"] - g.min_clearance_after_q0_m) * 1e3
+            flag = "" if g.on_branch and g.speed_limit_ratio <= x + 1e-9 else " (not comparable)"
+            cells.append(f"{gap:.3g}{flag}")
+        rows.append([f"{g.label}: gap after q0 [mm]", *cells])
+    source = optimum("max_min_clearance", 1.0)["limits_source"]
+    return Table(f"Scene {scene}: sensitivity to the assumed velocity limits ({source}): the best achievable at "
+                 "fractions of them, and each method's gap after q0 against each; a method whose speed limit ratio is "
+                 "above the fraction, or that is off the manifold or q0's branch, is not comparable there (it may pass "
+                 "the best)", ["", *(f"{x:g} × the limits" for x in columns)], rows)
 
 
 def paired_gaps(gaps: pd.DataFrame, reference: str, other: str) -> dict:

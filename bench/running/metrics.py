@@ -31,12 +31,13 @@ PER_SAMPLE = ("velocity_fluctuation", "rms_joint_acceleration", "max_joint_step"
 PERIOD_INDEPENDENT = ("velocity_variation", "joint_travel_per_m")
 METRIC_COLUMNS = (
     "steps", "max_tracking_error_m", "rms_tracking_error_m", "max_orientation_error_rad", "min_clearance_m",
-    "initial_clearance_m", "min_dmin_m", "collisions",
+    "min_clearance_after_q0_m", "initial_clearance_m", "min_dmin_m", "collisions",
     *SMOOTHNESS_STEMS, *(f"{stem}_prismatic" for stem in SMOOTHNESS_STEMS),
     "longest_stall_samples", "stalled", "on_path",
-    "final_H", "max_H", "sum_H",
+    "final_H", "max_H", "sum_H", "sum_H_after_q0",
     "speed_limit_ratio", "acceleration_limit_ratio", "jerk_limit_ratio", "executable_as_timed",
-    "time_optimal_duration_s", "duration_ratio",
+    "acceleration_limit_ratio_in_motion", "jerk_limit_ratio_in_motion", "executable_in_motion",
+    "time_optimal_duration_s", "time_optimal_gridpoints", "duration_ratio",
     "timed_runs", "median_step_s", "p90_step_s", "total_s",
 )
 TIMING_COLUMNS = ("median_step_s", "p90_step_s", "total_s")
@@ -186,6 +187,8 @@ def compute_metrics(s: Series, prismatic: np.ndarray | None = None, limits=None)
         "rms_tracking_error_m": float(np.sqrt(np.mean(e**2))),
         **({} if s.orientation_error is None else {"max_orientation_error_rad": float(s.orientation_error.max())}),
         "min_clearance_m": float(s.clearance.min()),
+        # after q0, which every method shares: the closest approach the method's own choices decide
+        "min_clearance_after_q0_m": float(s.clearance[1:].min()) if len(s.clearance) > 1 else float(s.clearance[0]),
         "initial_clearance_m": float(s.clearance[0]),  # at q0, the same for every method of a scene
         "min_dmin_m": float(s.d_min.min()),
         "collisions": int(np.count_nonzero(s.contacts > 0)),
@@ -201,6 +204,7 @@ def compute_metrics(s: Series, prismatic: np.ndarray | None = None, limits=None)
         "final_H": float(s.h[-1]),
         "max_H": float(s.h.max()),  # > 0 iff d_min came within λ: the criterion engaged at some sample
         "sum_H": float(s.h.sum()),  # Σ_k H_v over the samples: the least-criterion optimum's objective
+        "sum_H_after_q0": float(s.h[1:].sum()),  # the same without H_v(q0), which every method shares
         "median_step_s": float(np.median(steps)) if len(steps) else 0.0,
         "p90_step_s": float(np.percentile(steps, 90)) if len(steps) else 0.0,
         "total_s": float(steps.sum()),
