@@ -83,7 +83,9 @@ def test_stuck_and_dying_cells_under_dask(tmp_path, monkeypatch, batched):
     if batched:
         monkeypatch.setattr(runner, "_batches", lambda cells, workers, timeout=None: [tuple(cells)])
     matrix = load_matrix(fault_matrix(tmp_path, ["hangs", "exits", "gpm"]))
-    run_matrix(matrix, tmp_path / "out", executor="dask", workers=2, timeout=1.0, progress=False)
+    # 4 s, not 1: Dask tells a worker's death by its nanny's restart, which on a loaded machine (the suite runs on
+    # both cores) can take longer than a second, and a crash seen after the deadline is reported as a timeout
+    run_matrix(matrix, tmp_path / "out", executor="dask", workers=2, timeout=4.0, progress=False)
     rows = statuses(tmp_path / "out")
     assert rows["hangs"][0] == "timeout" and "Dask worker was restarted" in rows["hangs"][1]
     assert rows["exits"][0] == "crashed" and "worker died" in rows["exits"][1]

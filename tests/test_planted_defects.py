@@ -106,7 +106,11 @@ BETTER = {
     "speed_limit_ratio": "lower", "acceleration_limit_ratio": "lower", "jerk_limit_ratio": "lower",
     "executable_as_timed": "higher", "time_optimal_duration_s": "lower", "duration_ratio": "lower",
     "longest_stall_samples": "lower", "stalled": "lower", "on_path": "higher",
+    "min_clearance_after_q0_m": "higher", "sum_H_after_q0": "lower", "acceleration_limit_ratio_in_motion": "lower",
+    "jerk_limit_ratio_in_motion": "lower", "executable_in_motion": "higher",
 }
+# records of how a figure was computed, not results: never judged better or worse
+RECORDS = ("steps", "timed_runs", "time_optimal_gridpoints")
 
 
 def _set_metrics(directory, metrics: dict) -> None:
@@ -120,7 +124,7 @@ def test_compare_knows_the_direction_of_every_metric(tmp_path, timing):
     """One cell, every metric 1.0 in A; in B every metric 50 % worse (up for lower-is-better, down for higher),
     then 50 % better. Every compared metric must be flagged when worse and none when better. Planted defect:
     one lower-is-better metric counted as higher-is-better (velocity fluctuation) fails both."""
-    compared = {m for m in METRIC_COLUMNS if m not in ("steps", "timed_runs") and (timing or m not in TIMING_COLUMNS)}
+    compared = {m for m in METRIC_COLUMNS if m not in RECORDS and (timing or m not in TIMING_COLUMNS)}
     assert compared <= set(BETTER), sorted(compared - set(BETTER))  # a new metric needs its direction here
     a = write_store(tmp_path / "a", [("paper-s1", "gpm", {}, make_series(RAMP), "ok")])
     _set_metrics(a, {m: 1.0 for m in METRIC_COLUMNS})

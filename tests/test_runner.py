@@ -64,15 +64,16 @@ def test_rerun_skips_finished_cells_and_export_writes_every_column(tmp_path):
     frame = export(tmp_path / "out", csv=tmp_path / "cells.csv", parquet=tmp_path / "cells.parquet")
     csv = pd.read_csv(tmp_path / "cells.csv")
     expected = ["scene", "method", "params", "repeat", "status", "message", "steps", "max_tracking_error_m",
-                "rms_tracking_error_m", "max_orientation_error_rad", "min_clearance_m", "initial_clearance_m",
-                "min_dmin_m", "collisions"]
+                "rms_tracking_error_m", "max_orientation_error_rad", "min_clearance_m", "min_clearance_after_q0_m",
+                "initial_clearance_m", "min_dmin_m", "collisions"]
     smoothness = ["velocity_fluctuation", "rms_joint_acceleration", "max_joint_speed", "max_joint_step",
                   "velocity_variation", "joint_travel_per_m"]
     expected += smoothness + [f"{m}_prismatic" for m in smoothness]
-    expected += ["longest_stall_samples", "stalled", "on_path", "final_H", "max_H", "sum_H", "speed_limit_ratio",
-                 "acceleration_limit_ratio", "jerk_limit_ratio",
-                 "executable_as_timed", "time_optimal_duration_s", "duration_ratio", "timed_runs", "median_step_s",
-                 "p90_step_s", "total_s"]
+    expected += ["longest_stall_samples", "stalled", "on_path", "final_H", "max_H", "sum_H", "sum_H_after_q0",
+                 "speed_limit_ratio", "acceleration_limit_ratio", "jerk_limit_ratio", "executable_as_timed",
+                 "acceleration_limit_ratio_in_motion", "jerk_limit_ratio_in_motion", "executable_in_motion",
+                 "time_optimal_duration_s", "time_optimal_gridpoints", "duration_ratio", "timed_runs",
+                 "median_step_s", "p90_step_s", "total_s"]
     expected += ["knife_edge", "knife_edge_flips", "probe_max_dq"]
     expected += ["resolved_params", "method_origin", "diagnostics", "timed_on"]
     assert list(csv.columns) == expected

@@ -20,10 +20,12 @@ from redbench.running.export import cells_frame
 from redbench.running.metrics import METRIC_COLUMNS, TIMING_COLUMNS
 
 MATCH = ["scene", "method", "params", "repeat"]
-HIGHER_IS_BETTER = {"min_clearance_m", "initial_clearance_m", "min_dmin_m", "executable_as_timed", "on_path"}
-NOT_COMPARED = {"steps", "timed_runs"}
+HIGHER_IS_BETTER = {"min_clearance_m", "min_clearance_after_q0_m", "initial_clearance_m", "min_dmin_m",
+                    "executable_as_timed", "executable_in_motion", "on_path"}
+# records, not results: the samples, the timed runs, the grid a duration was computed on
+NOT_COMPARED = {"steps", "timed_runs", "time_optimal_gridpoints"}
 ABS_TOL = {"max_tracking_error_m": 1e-12, "rms_tracking_error_m": 1e-12, "min_clearance_m": 1e-12,
-           "initial_clearance_m": 1e-12, "min_dmin_m": 1e-12, "collisions": 0.0}
+           "min_clearance_after_q0_m": 1e-12, "initial_clearance_m": 1e-12, "min_dmin_m": 1e-12, "collisions": 0.0}
 
 
 @dataclass
