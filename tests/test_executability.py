@@ -182,3 +182,22 @@ def test_the_durations_grid_is_refined_until_its_printed_digits_hold():
     assert abs(duration - finest) < 0.005
     straight, straight_points = refined_time_optimal_duration(t, (0.75 * t)[:, None], np.array([1.0]), np.array([1.0]))
     assert straight_points == 2000 and straight == pytest.approx(2.5, rel=1e-5)
+
+
+def test_a_family_instance_keeps_the_first_grid_and_the_probe_computes_no_duration():
+    """The three duration readings of one zig-zag path: refined (more than 1000 points), the first grid (a family
+    instance's: 1000 points, TOPP-RA's own figure there) and none (the perturbation probe's); the ratios are the
+    same in all three; an unknown reading is refused."""
+    t = np.linspace(0.0, 2.0, 151)
+    q = np.column_stack([0.8 * t + 0.003 * np.sin(2 * np.pi * 15 * t), 0.3 * np.cos(3 * t)])
+    limits = JointLimits("two", velocity=np.array([1.5, 1.5]), acceleration=np.array([8.0, 8.0]))
+    refined = executability_metrics(t, q, limits)
+    first = executability_metrics(t, q, limits, "first grid")
+    none = executability_metrics(t, q, limits, "none")
+    assert refined["time_optimal_gridpoints"] > 1000 and first["time_optimal_gridpoints"] == 1000
+    assert first["time_optimal_duration_s"] == time_optimal_duration(t, q, limits.velocity, limits.acceleration, 1000)
+    assert "time_optimal_duration_s" not in none and "duration_ratio" not in none
+    ratios = {k: v for k, v in refined.items() if "duration" not in k and "gridpoints" not in k}
+    assert {k: first[k] for k in ratios} == ratios == {k: none[k] for k in ratios}
+    with pytest.raises(ValueError, match="valid: refined, first grid, none"):
+        executability_metrics(t, q, limits, "coarse")

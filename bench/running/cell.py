@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from redbench.errors import MethodFailure, RedbenchError
 from redbench.problem.fingerprint import changed_parts, problem_fingerprint
+from redbench.problem.instance_names import family_of
 from redbench.running.author_frames import author_frames
 from redbench.running.library_logs import LibraryLogCount, quiet_library_logs
 from redbench.running.matrix import Cell
@@ -157,11 +158,14 @@ def non_finite_metrics(metrics: dict) -> list[str]:
     return [name for name, value in metrics.items() if value is None or not math.isfinite(value)]
 
 
-def measured(problem, trajectory, step_s: np.ndarray) -> tuple[Series, dict]:
-    """The harness's series of a run and its metrics (a non-finite metric is left for the caller to refuse)."""
+def measured(problem, trajectory, step_s: np.ndarray, probe: bool = False) -> tuple[Series, dict]:
+    """The harness's series of a run and its metrics (a non-finite metric is left for the caller to refuse); the
+    time-optimal duration refined on a hand-made scene, on the first grid on a family instance, and none for the
+    perturbation ``probe`` (it compares outcomes only: ``running.robustness.OUTCOMES``)."""
     series = harness_series(problem, trajectory, step_s)
+    duration = "none" if probe else "refined" if family_of(problem.name) == problem.name else "first grid"
     with np.errstate(over="ignore", invalid="ignore"):
-        return series, compute_metrics(series, problem.robot.prismatic, problem.limits)
+        return series, compute_metrics(series, problem.robot.prismatic, problem.limits, duration)
 
 
 def _probe(reference, make, deadline: float | None) -> tuple[str, dict | None, np.ndarray | None]:
@@ -171,7 +175,7 @@ def _probe(reference, make, deadline: float | None) -> tuple[str, dict | None, n
     problem = reference.perturbed(*perturbation(reference.q0, lower, upper))
     try:
         trajectory = _simulate_with_deadline(problem.private_copy(), make(), deadline)
-        _, metrics = measured(problem, trajectory, np.zeros(len(trajectory.q)))
+        _, metrics = measured(problem, trajectory, np.zeros(len(trajectory.q)), probe=True)
     except CellTimeout:
         return "timeout", None, None
     except (MethodFailure, RedbenchError, ValueError, np.linalg.LinAlgError):

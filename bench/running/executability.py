@@ -28,9 +28,11 @@ is this interpolation's, stated, not the method's), discretised on a uniform gri
 grid is refined (``TOPP_GRIDPOINTS``, doubled up to ``TOPP_MAX_GRIDPOINTS``) until the last doubling moved the
 duration by less than half a unit of its ``TOPP_DIGITS``-th significant digit, the digits the reports print
 (``refined_time_optimal_duration``); the grid used is stored (``time_optimal_gridpoints``; at the cap the last
-digit may still move). ``duration_ratio`` is the duration over the
-scene's (above 1: the path must be slowed to be executed). Jerk is not in it: TOPP-RA bounds velocity and
-acceleration along a path, and a jerk-limited point-to-point generator (ruckig) would not follow the path.
+digit may still move). A family instance's duration is on the first grid only (its reports print rates, not
+durations; the refinement costs up to 30 times as much per cell), its grid stored as such. ``duration_ratio``
+is the duration over the scene's (above 1: the path must be slowed to be executed). Jerk is not in it:
+TOPP-RA bounds velocity and acceleration along a path, and a jerk-limited point-to-point generator (ruckig)
+would not follow the path.
 """
 
 from __future__ import annotations
@@ -121,8 +123,17 @@ def time_optimal_duration(t: np.ndarray, q: np.ndarray, velocity: np.ndarray, ac
     return None if trajectory is None else float(trajectory.duration)
 
 
-def executability_metrics(t: np.ndarray, q: np.ndarray, limits) -> dict[str, float]:
-    """The metrics of the module docstring that the limits allow (an empty dict for a robot without any)."""
+DURATIONS = ("refined", "first grid", "none")
+
+
+def executability_metrics(t: np.ndarray, q: np.ndarray, limits, duration: str = "refined") -> dict[str, float]:
+    """The metrics of the module docstring that the limits allow (an empty dict for a robot without any).
+    ``duration``: the time-optimal duration on the refined grid ("refined"), on the first grid of
+    ``TOPP_GRIDPOINTS`` only ("first grid": a family instance's, whose reports print rates, not durations, and
+    whose refinement would cost up to 30 times as much per cell), or not at all ("none": the perturbation probe's,
+    which compares outcomes only)."""
+    if duration not in DURATIONS:
+        raise ValueError(f"duration {duration!r}; valid: {', '.join(DURATIONS)}")
     if limits is None:
         return {}
     ratios = limit_ratios(t, q, limits, from_rest=True)
@@ -132,9 +143,14 @@ def executability_metrics(t: np.ndarray, q: np.ndarray, limits) -> dict[str, flo
     if limits.velocity is not None and limits.acceleration is not None:
         out["executable_as_timed"] = float(all(value <= 1.0 for value in ratios.values()))
         out["executable_in_motion"] = float(all(value <= 1.0 for value in in_motion.values()))
-        duration, points = refined_time_optimal_duration(t, q, limits.velocity, limits.acceleration)
-        if duration is not None:
-            out["time_optimal_duration_s"] = duration
+        if duration == "refined":
+            seconds, points = refined_time_optimal_duration(t, q, limits.velocity, limits.acceleration)
+        elif duration == "first grid":
+            seconds, points = time_optimal_duration(t, q, limits.velocity, limits.acceleration), TOPP_GRIDPOINTS
+        else:
+            seconds, points = None, 0
+        if seconds is not None:
+            out["time_optimal_duration_s"] = seconds
             out["time_optimal_gridpoints"] = float(points)
-            out["duration_ratio"] = duration / float(t[-1] - t[0])
+            out["duration_ratio"] = seconds / float(t[-1] - t[0])
     return out

@@ -170,14 +170,16 @@ def _joints(s: Series, mask: np.ndarray) -> Series:
     return replace(s, q=s.q[:, mask])
 
 
-def compute_metrics(s: Series, prismatic: np.ndarray | None = None, limits=None) -> dict[str, float]:
+def compute_metrics(s: Series, prismatic: np.ndarray | None = None, limits=None,
+                    duration: str = "refined") -> dict[str, float]:
     """Every metric of ``METRIC_COLUMNS`` from the series (units in the names). ``prismatic`` marks
     the prismatic joints (default none): the smoothness metrics are computed over the revolute joints
     (rad/s, rad/s², rad, rad/m) and, under ``*_prismatic``, over the prismatic ones (m/s, m/s², m,
     m/m); a robot without one kind has no columns for it, a position task no orientation error. With
     ``limits`` (the robot's joint limits, as the scene tightens them), the executability metrics of
     ``executability.py``: ratios to the limits at the scene's timing, executable as timed, and the TOPP-RA
-    time-optimal duration of the same joint path."""
+    time-optimal duration of the same joint path (``duration``: "refined", "first grid" or "none", as
+    ``executability_metrics`` takes it)."""
     e = tracking_errors(s)
     steps = s.step_s[1:]
     prismatic = np.zeros(s.q.shape[1], bool) if prismatic is None else np.asarray(prismatic, bool)
@@ -199,7 +201,7 @@ def compute_metrics(s: Series, prismatic: np.ndarray | None = None, limits=None)
         metrics.update(_smoothness(_joints(s, ~prismatic)))
     if prismatic.any():
         metrics.update({f"{k}_prismatic": v for k, v in _smoothness(_joints(s, prismatic)).items()})
-    metrics.update(executability_metrics(s.t, s.q, limits))  # none without limits (executability.py)
+    metrics.update(executability_metrics(s.t, s.q, limits, duration))  # none without limits (executability.py)
     metrics.update({
         "final_H": float(s.h[-1]),
         "max_H": float(s.h.max()),  # > 0 iff d_min came within λ: the criterion engaged at some sample
