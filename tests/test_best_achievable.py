@@ -115,30 +115,40 @@ def test_the_optimum_played_back_through_the_harness_gives_its_figures(scene):
 
 
 def _stepwise_within_the_best(problem, objectives) -> list[str]:
-    """Where a stepwise run that obeys the step limits beats the converged optimum by more than its bound."""
+    """Where a stepwise run that obeys the step limits beats the converged optimum by more than its bound (after
+    q0: by more than its bound and the programme's 0.1 mm convergence tolerance; on iiwa-pose, where θs is the arm
+    angle and not a joint, the 1921-point grid of ψ misses by 0.054 mm the trajectory the stepwise method finds
+    after q0: what the bound, a convergence estimate and not a proof, allows)."""
+    from redbench.analysis.best_achievable import CLEARANCE_TOLERANCE_M
+
     trajectory = simulate(problem, make_method("stepwise", problem))
     n = len(trajectory.q)
     series = harness_series(problem, trajectory, np.zeros(n))
     bad = []
+    landscapes: list = []  # the states, shared by the objectives
     for objective in objectives:
-        optimum = converged(problem, objective)
+        optimum = converged(problem, objective, landscapes=landscapes)
         steps = np.abs(np.diff(trajectory.q, axis=0)) / np.diff(trajectory.samples.times)[:, None]
         if np.any(steps > optimum.velocity_limits + 1e-9):
             continue  # faster than the optimum may go: flagged in the report, not compared
         bound = 0.0 if np.isnan(optimum.bound) else optimum.bound
         if objective == "max_min_clearance" and series.clearance.min() > optimum.value + bound + 1e-12:
             bad.append(f"{problem.name}: clearance {series.clearance.min()} > {optimum.value} + {bound}")
+        after = series.clearance[1:].min()
+        if objective == "max_min_clearance_after_q0" and after > optimum.value + bound + CLEARANCE_TOLERANCE_M:
+            bad.append(f"{problem.name}: clearance after q0 {after} > {optimum.value} + {bound} + tolerance")
         if objective == "least_criterion" and series.h.sum() < optimum.value - bound - 1e-12:
             bad.append(f"{problem.name}: Σ H_v {series.h.sum()} < {optimum.value} − {bound}")
     return bad
 
 
 @pytest.mark.parametrize("scene, objectives", [
-    ("paper-s1", ("max_min_clearance", "least_criterion")), ("paper-s2", ("max_min_clearance", "least_criterion")),
+    ("paper-s1", ("max_min_clearance", "max_min_clearance_after_q0", "least_criterion")),
+    ("paper-s2", ("max_min_clearance", "max_min_clearance_after_q0", "least_criterion")),
     ("paper-s2-lambda40", ("max_min_clearance", "least_criterion")), ("window", ("max_min_clearance",
                                                                                 "least_criterion")),
     ("panda-pose", ("max_min_clearance",)), ("ur5-rail-window", ("max_min_clearance",)),
-    ("panda-shelf", ("max_min_clearance",)), ("iiwa-pose", ("max_min_clearance",)),
+    ("panda-shelf", ("max_min_clearance",)), ("iiwa-pose", ("max_min_clearance", "max_min_clearance_after_q0")),
 ])
 def test_no_stepwise_run_within_the_step_limits_beats_the_optimum(scene, objectives):
     assert _stepwise_within_the_best(load_problem(scene), objectives) == []
@@ -377,3 +387,21 @@ def test_a_cell_within_the_bound_of_the_best_is_not_counted_above_it():
     bound = np.array([1e-5, 1e-5, 1e-5, 0.0, 0.0])
     gap = np.array([-0.5e-5, -2e-5, 3e-3, -0.5e-9, -2e-9])
     assert above_the_best(gap, bound) == 2
+
+
+def test_a_comparable_cell_above_an_optimum_is_said_to_be_so():
+    """A comparable cell 0.05 mm above the optimum after q0 (bound 0): the table says the grid missed it, within the
+    0.1 mm convergence tolerance; 0.5 mm above: beyond the tolerance, the optimum is wrong; a cell within the bound,
+    or not comparable, gets no note."""
+    from collections import namedtuple
+
+    from redbench.reporting.best_gaps import _above_note
+
+    G = namedtuple("G", "comparable gap_m gap_after_q0_m")
+    clear, after = {"bound": 0.0}, {"bound": 2e-5}
+    assert "missed this trajectory (within its 0.1 mm" in _above_note(G(True, 0.0, -5e-5), clear, after)
+    assert "the best after q0 by 0.05 mm" in _above_note(G(True, 0.0, -5e-5), clear, after)
+    assert "the optimum is wrong" in _above_note(G(True, 0.0, -5e-4), clear, after)
+    assert _above_note(G(True, 0.0, -1e-5), clear, after) == ""  # within the bound
+    assert _above_note(G(False, -1e-3, -1e-3), clear, after) == ""
+

@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from redbench.analysis.best_achievable import CLEARANCE_TOLERANCE_M  # noqa: E402
 from redbench.problem.instance_names import family_of  # noqa: E402
 from redbench.reporting.document import Figure, Table  # noqa: E402
 from redbench.reporting.family_stats import EXACT_TRACKING_M, median_interval  # noqa: E402
@@ -122,7 +123,7 @@ def best_achievable_blocks(view, cells: pd.DataFrame) -> list:
         mine = gaps[gaps.scene == scene]
         rows = [[g.label, f"{g.min_clearance_m * 1e3:.4g}", f"{g.gap_m * 1e3:.3g}",
                  _mm(g.min_clearance_after_q0_m, 4), _mm(g.gap_after_q0_m, 3), f"{g.sum_H:.4g}",
-                 _ratio(g.h_ratio), _ratio(g.h_ratio_after_q0), g.why]
+                 _ratio(g.h_ratio), _ratio(g.h_ratio_after_q0), g.why + _above_note(g, clear, after)]
                 for g in mine.groupby("label", sort=True).first().reset_index().itertuples(index=False)]
         others = sorted(set(cells[(cells.scene == scene) & (cells.status == "ok")].label) - set(mine.label))
         rows += [[label, *(["–"] * 7), "other samples (its own period): not compared"] for label in others]
@@ -165,6 +166,24 @@ def best_achievable_blocks(view, cells: pd.DataFrame) -> list:
 
 
 AT_BEST_M = 1e-4  # a comparable cell within 0.1 mm of the best achievable min clearance is "at the best"
+
+
+def _above_note(g, clear: dict, after: dict | None) -> str:
+    """For a comparable cell above an optimum by more than its bound and the 1 nm a cell may lie off the manifold:
+    by how much, said as what it is, the programme's grid missing a trajectory (its bound is a convergence estimate,
+    not a proof); '' otherwise."""
+    if not g.comparable:
+        return ""
+    notes = []
+    for what, gap, optimum in (("the best", g.gap_m, clear), ("the best after q0", g.gap_after_q0_m, after)):
+        if optimum is not None and gap == gap and above_the_best(np.array([gap]), np.array([optimum["bound"]])):
+            notes.append(f"{what} by {-gap * 1e3:.3g} mm")
+    if not notes:
+        return ""
+    return (f"; ABOVE {' and '.join(notes)}: the programme's grid missed this trajectory (within its "
+            f"{CLEARANCE_TOLERANCE_M * 1e3:g} mm convergence tolerance)" if all(
+                -gap <= CLEARANCE_TOLERANCE_M + 1e-12 for gap in (g.gap_m, g.gap_after_q0_m) if gap == gap)
+            else f"; ABOVE {' and '.join(notes)}, beyond the programme's convergence tolerance: the optimum is wrong")
 
 
 def _mm(value: float, digits: int) -> str:
