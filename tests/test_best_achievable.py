@@ -219,13 +219,17 @@ def test_a_familys_gap_to_the_best_achievable_is_reported(tmp_path):
     assert sum("value" in r for r in rows) == 18  # 6 instances × 3 objectives (a family's: no sensitivity)
     store = Store(tmp_path / "out", readonly=True)
     best = {o["scene"]: o["value"] for o in store.optima() if o["objective"] == "max_min_clearance"}
-    gaps = [best[c["scene"]] - c["metrics"]["min_clearance_m"] for c in store.cells() if c["method"] == "stepwise"]
+    after = {o["scene"]: o["value"] for o in store.optima() if o["objective"] == "max_min_clearance_after_q0"}
+    stepwise = [c for c in store.cells() if c["method"] == "stepwise"]
+    gaps = [best[c["scene"]] - c["metrics"]["min_clearance_m"] for c in stepwise]
+    gaps_after = [after[c["scene"]] - c["metrics"]["min_clearance_after_q0_m"] for c in stepwise]
     store.close()
     build_report(tmp_path / "out")
     text = (tmp_path / "out" / "appendix.md").read_text()  # a family's gap tables are in the appendix
     section = text[text.index("gap to the best achievable min clearance on the instances"):]
     row = next(line for line in section.splitlines() if line.startswith("| stepwise | 6 | 6 |"))
     assert f"| {np.median(gaps) * 1e3:.3g} [" in row and row.rstrip().endswith("| 0 |")  # none above the best
+    assert f"| {np.median(gaps_after) * 1e3:.3g} [" in row  # after q0, recomputed from the stored figures
     assert "| gpm | 6 | 0 |" in section  # not one gpm cell tracks exactly: none comparable
     assert (tmp_path / "out" / "figures" / "family_planar3r-near-path_best_gap.png").is_file()
     # the paired view: gpm is never comparable, so never at the best; stepwise is where its gap ≤ 0.1 mm

@@ -307,12 +307,15 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
     for label, g in sorted(gaps.groupby("label"), key=lambda kv: kv[0]):
         comparable = g[g.comparable]
         median, low, high = median_interval(comparable.gap_m.to_numpy()) if len(comparable) else (np.nan,) * 3
+        after = comparable.gap_after_q0_m.dropna().to_numpy()
+        a_median, a_low, a_high = median_interval(after) if len(after) else (np.nan,) * 3
         within = int((comparable.gap_m <= AT_BEST_M).sum())
         # must be 0, the optimum's own check: a cell on the manifold to EXACT_TRACKING_M may be as far off it, so its
         # clearance may exceed the manifold's optimum by about that (the corrected QP: up to 7e-10 m)
         beyond = above_the_best(comparable.gap_m, comparable.bound_m)
         rows.append([label, str(g.scene.nunique()), str(len(comparable)),
                      "–" if median != median else f"{median * 1e3:.3g} [{low * 1e3:.3g}, {high * 1e3:.3g}]",
+                     "–" if a_median != a_median else f"{a_median * 1e3:.3g} [{a_low * 1e3:.3g}, {a_high * 1e3:.3g}]",
                      f"{within}/{len(comparable)}" if len(comparable) else "–",
                      f"{np.median(g.gap_m) * 1e3:.3g}", str(beyond) if len(comparable) else "–"])
         data.append(g.gap_m.to_numpy() * 1e3)
@@ -329,11 +332,13 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
     return [Table(f"Family {family}: gap to the best achievable min clearance on the instances with an optimum "
                   "(`redbench best --instances N`); comparable: on the manifold, on q0's branch and within the step "
                   "limits; the "
-                  "median gap of the comparable cells with its 95 % order-statistic interval; within 0.1 mm of the "
+                  "median gap of the comparable cells with its 95 % order-statistic interval, over every sample and "
+                  "after q0 (q0's own clearance, which every method shares, left out: the gap the start cannot pin); "
+                  "within 0.1 mm of the "
                   "best; the median gap of all cells (flagged ones included); comparable cells above the best by more "
                   "than its bound and the 1 nm a cell may lie off the manifold (0 unless the optimum is wrong: a "
                   "check, not a result)",
-                  ["method", "instances", "comparable", "median gap [mm]", "within 0.1 mm", "median gap, all [mm]",
-                   "above the best"], rows),
+                  ["method", "instances", "comparable", "median gap [mm]", "median gap after q0 [mm]",
+                   "within 0.1 mm", "median gap, all [mm]", "above the best"], rows),
             Figure(out, f"{family}: gap to the best achievable min clearance per method (symmetric log scale)"),
             *(_paired_gap_view(family, gaps, reference, figdir) if reference else [])]
