@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from redbench.reporting.answers import MAX_NAMED, OUTCOMES, leaders
 from redbench.reporting.document import Table
-from redbench.reporting.family_stats import PairedBinary, PairedMetric, instance_outcomes
+from redbench.reporting.family_stats import PairedBinary, PairedMetric, executable_instances, instance_outcomes
 from redbench.reporting.pooled import common_instances
 
 _CONTINUOUS = [o for o in OUTCOMES if o[1] != "min_clearance_m"]  # clearance is answered by its paired tests
@@ -26,7 +26,7 @@ def _named(labels: list[str]) -> str:
     return ", ".join(labels) if len(labels) <= MAX_NAMED else f"{len(labels)} methods"
 
 
-def _rateleaders(rates: dict[str, tuple[int, int]], what: str) -> str:
+def _rate_leaders(rates: dict[str, tuple[int, int]], what: str) -> str:
     """The labels with the highest k/n (ties: the same k over the same n), with the rate and the runner-up."""
     if not rates:
         return "–"
@@ -76,13 +76,12 @@ def family_answers_table(comparisons: list, adjusted: dict, margin: float, alpha
         continuous = [leaders(per_instance, col, scale, lower, unit) if len(both) else "– (no instance where "
                       "every method finished)" for _, col, scale, lower, unit in _CONTINUOUS]
         if "executable_as_timed" in cells and cells.executable_as_timed.notna().any():
-            yes = cells.assign(_yes=(cells.status == "ok") & (cells.executable_as_timed == 1.0))
-            per = yes.groupby(["label", "scene"])._yes.all().groupby("label")
-            executable = _rateleaders({label: (int(g.sum()), len(g)) for label, g in per}, "instances")
+            per = executable_instances(cells).groupby(level="label")
+            executable = _rate_leaders({label: (int(g.sum()), len(g)) for label, g in per}, "instances")
         else:
             executable = "not available (no published limits)"
         rows.append([fc.family, f"{n} instances × {len(labels)} methods; {len(both)} where every method finished",
-                     _rateleaders(clear, "instances"),
+                     _rate_leaders(clear, "instances"),
                      "; ".join(_binary_verdict(b, adjusted[id(b)], alpha) for b in fc.collision_free) or "–",
                      "; ".join(_metric_verdict(c, adjusted[id(c)], alpha) for c in fc.clearance) or "–",
                      *continuous, executable])

@@ -40,6 +40,7 @@ from redbench.reporting.family_stats import (  # noqa: E402
     claim_rates,
     conditional_difference,
     detectable_difference,
+    executable_instances,
     holm,
     instance_outcomes,
     paired_binary,
@@ -165,8 +166,7 @@ def _executable_rate(cells: pd.DataFrame) -> str:
     acceleration limits."""
     if "executable_as_timed" not in cells or cells.executable_as_timed.isna().all():
         return "not available (no published limits)"
-    per_instance = cells.assign(_yes=(cells.status == "ok") & (cells.executable_as_timed == 1.0))
-    yes = per_instance.groupby("scene")._yes.all()
+    yes = executable_instances(cells)
     return str(wilson(int(yes.sum()), len(yes)))
 
 
@@ -498,5 +498,4 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
         if figure:
             appendix.append(Figure(figure, f"{fc.family}: paired min-clearance differences, {fc.reference} − each "
                                            "method"))
-    alpha = ALPHA
-    return FamilySection(blocks, appendix, family_answers_table(comparisons, adjusted, margin, alpha))
+    return FamilySection(blocks, appendix, family_answers_table(comparisons, adjusted, margin, ALPHA))

@@ -110,6 +110,12 @@ def instance_outcomes(cells: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index()
 
 
+def executable_instances(cells: pd.DataFrame) -> pd.Series:
+    """Per (label, scene): every repeat finished ok and is executable as timed (a failed run is not)."""
+    yes = (cells.status == "ok") & (cells.executable_as_timed == 1.0)
+    return yes.groupby([cells.label, cells.scene]).all()
+
+
 def strata(outcomes: pd.DataFrame) -> pd.DataFrame:
     """Per scene: ``q0_bound`` (every method's closest approach at q0), ``none_clear`` (no method clear),
     ``informative`` (neither)."""
