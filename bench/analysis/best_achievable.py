@@ -88,6 +88,17 @@ def velocity_limits(problem, scale: float = 1.0) -> tuple[np.ndarray, str]:
     return (v, source) if scale == 1.0 else (scale * v, f"{scale:g} × {source}")
 
 
+def scaled_objective(objective: str, scale: float) -> str:
+    """The stored name of an objective solved at ``scale`` times the velocity limits: itself at 1, else
+    ``OBJECTIVE@SCALE``."""
+    return objective if scale == 1.0 else f"{objective}@{scale:g}"
+
+
+def objective_scale(name: str) -> float:
+    """The limit scale of a stored objective's name (``scaled_objective``'s inverse; 1 without a suffix)."""
+    return float(name.split("@")[1]) if "@" in name else 1.0
+
+
 def assumed_limits(problem) -> bool:
     """Whether the velocity limits the optimum obeys are assumed, not published (their source says so)."""
     return "assumed" in velocity_limits(problem)[1]

@@ -10,7 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
-from redbench.analysis.best_achievable import OBJECTIVES, NotAvailable, assumed_limits, best_achievable
+from redbench.analysis.best_achievable import (
+    OBJECTIVES,
+    NotAvailable,
+    assumed_limits,
+    best_achievable,
+    scaled_objective,
+)
 
 # where a scene's velocity limits are assumed (not published), its optima are also stored at these fractions of
 # them, as OBJECTIVE@SCALE (hand-made scenes only: a family's instances share their robot's assumption)
@@ -53,8 +59,8 @@ def _optima_of(scene: str, source: str) -> list[dict]:
 
     digest = hashlib.sha256(problem.scene.content).hexdigest()[:16]
     out = []
-    scales = [1.0]
-    for scale in scales:
+    sensitivity = family_of(scene) == scene and assumed_limits(problem)
+    for scale in (1.0, *(SENSITIVITY_SCALES if sensitivity else ())):
         landscapes: list = []  # the states, computed once for every objective at these limits
         for objective in OBJECTIVES:
             start = time.perf_counter()
@@ -63,12 +69,10 @@ def _optima_of(scene: str, source: str) -> list[dict]:
             except NotAvailable as exc:
                 out.append({"scene": scene, "objective": objective, "reason": str(exc)})
                 return out
-            name = objective if scale == 1.0 else f"{objective}@{scale:g}"
+            name = scaled_objective(objective, scale)
             out.append({"scene": scene, "objective": name, "digest": digest,
                         "optimum": dataclasses.replace(optimum, objective=name),
                         "seconds": time.perf_counter() - start})
-        if scale == 1.0 and family_of(scene) == scene and assumed_limits(problem):
-            scales.extend(SENSITIVITY_SCALES)
     return out
 
 

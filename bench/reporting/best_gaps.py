@@ -23,7 +23,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from redbench.analysis.best_achievable import CLEARANCE_TOLERANCE_M  # noqa: E402
+from redbench.analysis.best_achievable import (  # noqa: E402
+    CLEARANCE_TOLERANCE_M,
+    objective_scale,
+    scaled_objective,
+)
 from redbench.problem.instance_names import family_of  # noqa: E402
 from redbench.reporting.document import Figure, Table  # noqa: E402
 from redbench.reporting.family_stats import EXACT_TRACKING_M, median_interval  # noqa: E402
@@ -180,10 +184,19 @@ def _above_note(g, clear: dict, after: dict | None) -> str:
             notes.append(f"{what} by {-gap * 1e3:.3g} mm")
     if not notes:
         return ""
-    return (f"; ABOVE {' and '.join(notes)}: the programme's grid missed this trajectory (within its "
-            f"{CLEARANCE_TOLERANCE_M * 1e3:g} mm convergence tolerance)" if all(
-                -gap <= CLEARANCE_TOLERANCE_M + 1e-12 for gap in (g.gap_m, g.gap_after_q0_m) if gap == gap)
-            else f"; ABOVE {' and '.join(notes)}, beyond the programme's convergence tolerance: the optimum is wrong")
+    within = all(-gap <= CLEARANCE_TOLERANCE_M + 1e-12 for gap in (g.gap_m, g.gap_after_q0_m) if gap == gap)
+    if within:
+        return (f"; ABOVE {' and '.join(notes)}: the programme's grid missed this trajectory (within its "
+                f"{CLEARANCE_TOLERANCE_M * 1e3:g} mm convergence tolerance)")
+    return f"; ABOVE {' and '.join(notes)}, beyond the programme's convergence tolerance: the optimum is wrong"
+
+
+def _median_mm(gaps: pd.Series) -> str:
+    """The median of gaps (m) in mm with its 95 % order-statistic interval; "–" without any."""
+    if not len(gaps):
+        return "–"
+    median, low, high = median_interval(gaps.to_numpy())
+    return f"{median * 1e3:.3g} [{low * 1e3:.3g}, {high * 1e3:.3g}]"
 
 
 def _mm(value: float, digits: int) -> str:
@@ -199,13 +212,12 @@ def sensitivity_table(scene: str, optima: dict, gaps: pd.DataFrame) -> Table | N
     ``OBJECTIVE@SCALE``): per fraction, the optima and each method's gap after q0; a method faster than the
     fraction allows (its speed limit ratio above it) is not comparable there and is marked. None where there are
     no such optima."""
-    scales = sorted({float(name.split("@")[1]) for name in optima if "@" in name})
-    if not scales:
+    columns = sorted({objective_scale(name) for name in optima})
+    if columns == [1.0]:
         return None
-    columns = [*scales, 1.0]
 
     def optimum(objective: str, scale: float):
-        return optima.get(objective if scale == 1.0 else f"{objective}@{scale:g}")
+        return optima.get(scaled_objective(objective, scale))
 
     rows = []
     for objective, what in (("max_min_clearance", "best min clearance [mm]"),
@@ -306,16 +318,12 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
     rows, data, labels = [], [], []
     for label, g in sorted(gaps.groupby("label"), key=lambda kv: kv[0]):
         comparable = g[g.comparable]
-        median, low, high = median_interval(comparable.gap_m.to_numpy()) if len(comparable) else (np.nan,) * 3
-        after = comparable.gap_after_q0_m.dropna().to_numpy()
-        a_median, a_low, a_high = median_interval(after) if len(after) else (np.nan,) * 3
         within = int((comparable.gap_m <= AT_BEST_M).sum())
         # must be 0, the optimum's own check: a cell on the manifold to EXACT_TRACKING_M may be as far off it, so its
         # clearance may exceed the manifold's optimum by about that (the corrected QP: up to 7e-10 m)
         beyond = above_the_best(comparable.gap_m, comparable.bound_m)
         rows.append([label, str(g.scene.nunique()), str(len(comparable)),
-                     "–" if median != median else f"{median * 1e3:.3g} [{low * 1e3:.3g}, {high * 1e3:.3g}]",
-                     "–" if a_median != a_median else f"{a_median * 1e3:.3g} [{a_low * 1e3:.3g}, {a_high * 1e3:.3g}]",
+                     _median_mm(comparable.gap_m), _median_mm(comparable.gap_after_q0_m.dropna()),
                      f"{within}/{len(comparable)}" if len(comparable) else "–",
                      f"{np.median(g.gap_m) * 1e3:.3g}", str(beyond) if len(comparable) else "–"])
         data.append(g.gap_m.to_numpy() * 1e3)

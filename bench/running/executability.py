@@ -143,12 +143,10 @@ def executability_metrics(t: np.ndarray, q: np.ndarray, limits, duration: str = 
     if limits.velocity is not None and limits.acceleration is not None:
         out["executable_as_timed"] = float(all(value <= 1.0 for value in ratios.values()))
         out["executable_in_motion"] = float(all(value <= 1.0 for value in in_motion.values()))
-        if duration == "refined":
-            seconds, points = refined_time_optimal_duration(t, q, limits.velocity, limits.acceleration)
-        elif duration == "first grid":
-            seconds, points = time_optimal_duration(t, q, limits.velocity, limits.acceleration), TOPP_GRIDPOINTS
-        else:
-            seconds, points = None, 0
+        seconds = None
+        if duration != "none":  # the first grid is the refinement capped at its start
+            cap = TOPP_MAX_GRIDPOINTS if duration == "refined" else TOPP_GRIDPOINTS
+            seconds, points = refined_time_optimal_duration(t, q, limits.velocity, limits.acceleration, cap=cap)
         if seconds is not None:
             out["time_optimal_duration_s"] = seconds
             out["time_optimal_gridpoints"] = float(points)

@@ -122,7 +122,7 @@ def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str
     limit = hard_deadline(timeout)
     pending = list(reversed(_batches(cells, len(client.scheduler_info()["workers"]) or workers, timeout)))
     running: dict = {}  # future -> (batch, worker address, start)
-    retried: dict[str, bool] = {}  # a cell's task failed once on its own (run again before it is "crashed")
+    retried: set[str] = set()  # cells whose task failed once on its own (run again before they are "crashed")
     submitted = 0
     try:
         while pending or running:
@@ -151,8 +151,8 @@ def _dask(cells: list[Cell], timeout: float | None, workers: int, scheduler: str
                     if len(batch) > 1:  # find the cell that failed the task: run them one by one
                         pending += [(cell,) for cell in reversed(batch)]
                         continue
-                    if not retried.get(batch[0].key):  # its worker may have died of another cell: once more
-                        retried[batch[0].key] = True
+                    if batch[0].key not in retried:  # its worker may have died of another cell: once more
+                        retried.add(batch[0].key)
                         pending.append(batch)
                         continue
                     yield batch[0], CellResult(batch[0].key, "crashed", f"the Dask worker died or the task failed "
