@@ -409,3 +409,27 @@ def test_a_comparable_cell_above_an_optimum_is_said_to_be_so():
     assert _above_note(G(True, 0.0, -1e-5), clear, after) == ""  # within the bound
     assert _above_note(G(False, -1e-3, -1e-3), clear, after) == ""
 
+
+
+@pytest.mark.parametrize("scene", ["paper-s2", "ur5-rail-window"])
+def test_a_refined_grid_reusing_its_parents_boundaries_finds_what_a_fresh_grid_finds(scene):
+    """The refined landscape keeps its parent's feasibility boundaries and shares each sample's allowed steps
+    between objectives; a landscape built from scratch on the same grid (every boundary searched again, every
+    step checked again) gives the same optima, to 1e-12 (a reused boundary was found in the parent's wider
+    bracket: the same θs to about 1e-15 of the bracket)."""
+    from redbench.analysis.best_achievable import OBJECTIVES, Landscape, _landscape
+
+    problem = load_problem(scene)
+    coarse = _landscape(problem, 41)[0]
+    for objective in OBJECTIVES:
+        solve(problem, objective, 0, coarse)  # the parent's boundaries searched
+    refined = coarse.refined().refined()
+    fresh = Landscape(problem, coarse.manifold, coarse.branch, refined.grid)
+    for objective in OBJECTIVES:
+        a, b = solve(problem, objective, 0, refined), solve(problem, objective, 0, fresh)
+        assert np.isfinite(a.value)
+        assert a.value == pytest.approx(b.value, rel=1e-12, abs=1e-12)
+        assert np.abs(a.q - b.q).max() < 1e-9
+    parent_boundaries = np.concatenate([coarse._boundaries_at(k)[0] for k in range(len(coarse.targets))])
+    kept = np.concatenate([refined._boundaries_at(k)[0] for k in range(len(refined.targets))])
+    assert np.isin(kept, parent_boundaries).sum() > 10  # the reuse happened

@@ -134,6 +134,9 @@ class Landscape:
                     merged[0::2], merged[1::2] = a, b
                     out.append(merged)
         self._states = None
+        self._parent = parent  # whose feasibility boundaries this grid reuses where they fall in its brackets
+        self._boundaries: dict[int, tuple] = {}
+        self._transitions: dict[tuple, tuple] = {}
 
     def refined(self) -> Landscape:
         """This grid with the midpoint of every two neighbours added (2M − 1 values)."""
@@ -149,11 +152,10 @@ class Landscape:
 
     def _measure(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Clearance (m, −∞ where infeasible) and H_v (Eq. 5 at the harness's d_min, +∞ where infeasible) per row."""
-        robot, criterion = self.problem.robot, self.problem.criterion.value
+        criterion = self.problem.criterion.value
         clearance, h = np.full(len(q), -np.inf), np.full(len(q), np.inf)
-        point = np.zeros(3)
         for i in np.flatnonzero(np.isfinite(q[:, 0])):
-            d_min, clearance[i], _ = self.evaluator.measure(q[i], robot.task_frame_id, point)
+            d_min, clearance[i] = self.evaluator.dmin_and_clearance(q[i])
             h[i] = criterion(d_min)
         return clearance, h
 
@@ -191,12 +193,53 @@ class Landscape:
         self._states = thetas, qs, clearances, hs, (c0, self.problem.criterion.value(d0))
         return self._states
 
+    def transitions(self, k: int, s: int | None, v_max: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """The allowed steps into sample k + 1's states (index k of :meth:`states`) from sample k's: ``candidates``
+        (W × m, sample k's state indices, W the widest :func:`_predecessor_window`, in its order) and ``allowed``
+        (W × m: inside the window and every joint within ``v_max dt``). The same for every objective at these
+        limits, so computed once per sample and limits."""
+        key = (k, v_max.tobytes(), dt)
+        if key not in self._transitions:
+            thetas, q = self.states()[:2]
+            low, high, order = _predecessor_window(thetas, q, k, s, v_max, dt)
+            offsets = np.arange(int(np.max(high - low, initial=0)))[:, None]
+            candidates = order[np.minimum(low[None, :] + offsets, len(thetas[k - 1]) - 1)]
+            allowed = (low[None, :] + offsets < high[None, :])
+            reach = v_max * dt + 1e-12
+            for joint in range(q[k].shape[1]):  # joint by joint: no W × m × nq temporary
+                allowed &= np.abs(q[k][:, joint][None, :] - q[k - 1][:, joint][candidates]) <= reach[joint]
+            self._transitions[key] = candidates, allowed
+        return self._transitions[key]
+
     def _boundaries_at(self, k: int):
         """The feasibility boundaries at sample k between neighbouring grid values, all at once: each bracket
         [inside, outside] is cut into ``SECTIONS`` parts per round (``SECTION_ROUNDS`` rounds, finer than 50
-        halvings) and narrowed to the part where feasibility first fails, seen from its feasible side."""
+        halvings) and narrowed to the part where feasibility first fails, seen from its feasible side. A refined
+        grid reuses its parent's boundary (its θs, configuration, clearance and H_v) in the bracket it falls in
+        and searches only the brackets without one; a reused state is a feasible configuration like any other."""
+        if k not in self._boundaries:
+            self._boundaries[k] = self._find_boundaries(k)
+        return self._boundaries[k]
+
+    def _find_boundaries(self, k: int):
+        """:meth:`_boundaries_at` computed: the parent's boundaries kept where they fall in one of this grid's
+        brackets with a feasibility change, the other brackets searched."""
         feasible = np.isfinite(self.q[k][:, 0])
         change = np.flatnonzero(feasible[:-1] != feasible[1:])
+        kept = None
+        if self._parent is not None and len(change):
+            theta_p, q_p, c_p, h_p = self._parent._boundaries_at(k)
+            bracket = np.clip(np.searchsorted(self.grid, theta_p, "right") - 1, 0, len(self.grid) - 2)
+            reuse = np.isin(bracket, change)
+            kept = theta_p[reuse], q_p[reuse], c_p[reuse], h_p[reuse]
+            change = np.setdiff1d(change, bracket[reuse])
+        found = self._searched_boundaries(k, change, feasible)
+        if kept is None:
+            return found
+        return tuple(np.concatenate([a, b]) for a, b in zip(kept, found))
+
+    def _searched_boundaries(self, k: int, change: np.ndarray, feasible: np.ndarray):
+        """The boundaries in the brackets ``change`` (left indices) at sample k, by sectioning."""
         inside_first = feasible[change]
         inside = np.where(inside_first, self.grid[change], self.grid[change + 1])
         outside = np.where(inside_first, self.grid[change + 1], self.grid[change])
@@ -265,17 +308,15 @@ def solve(problem, objective: str, grid_points: int, landscape: Landscape | None
     backs = []
     for k in range(1, n - 1):  # states of sample k + 1 from those of sample k
         dt = times[k + 1] - times[k]
-        low, high, order = _predecessor_window(thetas, q, k, s, v_max, dt)
+        candidates, allowed = landscape.transitions(k, s, v_max, dt)
         m = len(thetas[k])
-        carried, best_prev = np.full(m, worst), np.zeros(m, dtype=int)
-        for offset in range(int(np.max(high - low, initial=0))):
-            j = order[np.minimum(low + offset, len(thetas[k - 1]) - 1)]
-            ok = (low + offset < high) & np.isfinite(value[j])
-            ok &= np.all(np.abs(q[k] - q[k - 1][j]) <= v_max * dt + 1e-12, axis=1)
-            candidate = np.where(ok, value[j], worst)
-            better = candidate > carried if maximise else candidate < carried
-            carried = np.where(better, candidate, carried)
-            best_prev = np.where(better, j, best_prev)
+        if len(candidates):
+            carried = np.where(allowed & np.isfinite(value[candidates]), value[candidates], worst)
+            pick = np.argmax(carried, axis=0) if maximise else np.argmin(carried, axis=0)  # the first best, in order
+            columns = np.arange(m)
+            best_prev, carried = candidates[pick, columns], carried[pick, columns]
+        else:
+            carried, best_prev = np.full(m, worst), np.zeros(m, dtype=int)
         backs.append(best_prev)
         value = np.minimum(carried, clearance[k]) if maximise else carried + h[k]
         value = np.where(np.isfinite(carried) & np.isfinite(q[k][:, 0]), value, worst)

@@ -123,6 +123,17 @@ class DistanceEvaluator:
         raw = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float, len(self._criterion_offsets))
         return float((raw + self._criterion_offsets).min()), float(raw.min()), int(np.count_nonzero(raw <= 0.0))
 
+    def dmin_and_clearance(self, q: np.ndarray) -> tuple[float, float]:
+        """``(d_min, clearance)`` (m) at q, as :meth:`measure` gives them without the contact count: where every
+        pair enters d_min with the same offset both follow from the closest pair alone, in contact or not."""
+        closest = pin.computeDistances(self.dm.model, self.data, self.dm.geometry, self.geom_data, q)
+        self._q = None
+        if self._uniform_criterion:
+            clearance = self.geom_data.distanceResults[closest].min_distance
+            return clearance + self._criterion_offsets[closest], clearance
+        raw = np.fromiter((r.min_distance for r in self.geom_data.distanceResults), float, len(self._criterion_offsets))
+        return float((raw + self._criterion_offsets).min()), float(raw.min())
+
     def criterion_distances(self, q: np.ndarray) -> np.ndarray:
         """Per pair, the distance that enters ``d_min`` (inf for pairs outside it)."""
         self._update(q)
