@@ -200,15 +200,19 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_best(args: argparse.Namespace) -> int:
+    from redbench.analysis.certified_bound import OBJECTIVE as CERTIFIED
     from redbench.analysis.store_optima import store_optima
     from redbench.problem.families import family_names
     from redbench.running.lifetime import Terminated, sigterm_as_interrupt
     from redbench.running.runner import check_workers
 
     def shown(row: dict) -> None:
-        scale, unit = (1e3, "mm") if row["objective"].startswith("max_min_clearance") else (1.0, "")
-        print(f"{row['scene']:<28} {row['objective']:<18} {row['value'] * scale:12.6g} {unit:<3} grid {row['grid']:>5} "
-              f"bound {row['bound'] * scale:.3g}  {row['seconds']:.1f} s", flush=True)
+        certified = row["objective"] == CERTIFIED
+        scale, unit = (1e3, "mm") if certified or row["objective"].startswith("max_min_clearance") else (1.0, "")
+        how = (f"at least, best of {row['grid']} starts" if certified else
+               f"grid {row['grid']:>5} bound {row['bound'] * scale:.3g}")
+        print(f"{row['scene']:<28} {row['objective']:<18} {row['value'] * scale:12.6g} {unit:<3} {how}  "
+              f"{row['seconds']:.1f} s", flush=True)
 
     if not (Path(args.dir) / "results.sqlite").is_file():  # as report, explore and export: nothing is created
         raise RedbenchError(f"no results store at {Path(args.dir) / 'results.sqlite'}; run a matrix into it first")

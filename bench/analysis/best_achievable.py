@@ -417,10 +417,10 @@ def converged(problem, objective: str, start: int | None = None, largest: int = 
     return Optimum(**{**values[-1].__dict__, "bound": bound})
 
 
-def _cache_path(problem, objective: str, limit_scale: float = 1.0) -> Path | None:
+def _cache_path(problem, objective: str, limit_scale: float = 1.0, module: str = __file__) -> Path | None:
     """The disk cache file of a scene's optimum: keyed by the scene's content, the objective, the velocity
-    limits and the sources the draw of states depends on (``redbench.problem``, ``redbench.robots``, this
-    module, the library versions); None when the cache is off (``REDBENCH_CACHE_DIR=""``)."""
+    limits and the sources the draw of states depends on (``redbench.problem``, ``redbench.robots``, the source
+    file ``module`` that computes it, the library versions); None when the cache is off (``REDBENCH_CACHE_DIR=""``)."""
     from redbench.problem.families import cache_dir, generator_digest
 
     folder = cache_dir()
@@ -429,16 +429,15 @@ def _cache_path(problem, objective: str, limit_scale: float = 1.0) -> Path | Non
     v_max, _ = velocity_limits(problem, limit_scale)
     digest = hashlib.sha256()
     for part in (problem.scene.content, objective.encode(), v_max.tobytes(), generator_digest().encode(),
-                 Path(__file__).read_bytes()):
+                 Path(module).read_bytes()):
         digest.update(hashlib.sha256(part).digest())
     return folder.parent / "optimum" / f"{digest.hexdigest()[:24]}.json"
 
 
-def best_achievable(problem, objective: str, landscapes: list | None = None, limit_scale: float = 1.0) -> Optimum:
-    """:func:`converged`, kept on disk per scene content (a second report reads it back in milliseconds);
-    ``landscapes`` as there, shared by the objectives of one scene; within ``limit_scale`` times the velocity
-    limits."""
-    path = _cache_path(problem, objective, limit_scale)
+def cached(problem, objective: str, compute, limit_scale: float = 1.0, module: str = __file__) -> Optimum:
+    """The Optimum ``compute()`` returns, kept on disk per scene content, objective, limits and ``module``'s source
+    (a second report reads it back in milliseconds; a damaged file is computed again)."""
+    path = _cache_path(problem, objective, limit_scale, module)
     if path is not None and path.is_file():
         try:
             data = json.loads(path.read_text())
@@ -446,8 +445,8 @@ def best_achievable(problem, objective: str, landscapes: list | None = None, lim
                            np.array(data["clearance"], float), np.array(data["h"], float),
                            np.array(data["velocity_limits"], float), data["limits_source"])
         except (OSError, ValueError, KeyError):
-            pass  # a damaged file: computed again
-    optimum = converged(problem, objective, landscapes=landscapes, limit_scale=limit_scale)
+            pass
+    optimum = compute()
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = path.with_suffix(".partial")
@@ -457,3 +456,10 @@ def best_achievable(problem, objective: str, landscapes: list | None = None, lim
             "velocity_limits": optimum.velocity_limits.tolist(), "limits_source": optimum.limits_source}))
         partial.replace(path)
     return optimum
+
+
+def best_achievable(problem, objective: str, landscapes: list | None = None, limit_scale: float = 1.0) -> Optimum:
+    """:func:`converged`, kept on disk per scene content (:func:`cached`); ``landscapes`` as there, shared by the
+    objectives of one scene; within ``limit_scale`` times the velocity limits."""
+    return cached(problem, objective, lambda: converged(problem, objective, landscapes=landscapes,
+                                                        limit_scale=limit_scale), limit_scale)

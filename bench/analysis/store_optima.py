@@ -68,12 +68,26 @@ def _optima_of(scene: str, source: str) -> list[dict]:
                 optimum = best_achievable(problem, objective, landscapes, limit_scale=scale)
             except NotAvailable as exc:
                 out.append({"scene": scene, "objective": objective, "reason": str(exc)})
+                if family_of(scene) == scene:  # a hand-made scene: a certified achievable trajectory instead
+                    out.append(_certified_of(scene, problem, digest))
                 return out
             name = scaled_objective(objective, scale)
             out.append({"scene": scene, "objective": name, "digest": digest,
                         "optimum": dataclasses.replace(optimum, objective=name),
                         "seconds": time.perf_counter() - start})
     return out
+
+
+def _certified_of(scene: str, problem, digest: str) -> dict:
+    """The certified achievable trajectory of a scene without a 1-D manifold (``certified_bound``), as a row."""
+    import time
+
+    from redbench.analysis.certified_bound import certified_optimum
+
+    start = time.perf_counter()
+    optimum = certified_optimum(problem)
+    return {"scene": scene, "objective": optimum.objective, "digest": digest, "optimum": optimum,
+            "seconds": time.perf_counter() - start}
 
 
 def store_optima(directory, instances: int = 0, progress=None, families: tuple[str, ...] = (),
@@ -138,8 +152,12 @@ def _stored(store, row: dict) -> dict:
     scene, objective, optimum = row["scene"], row["objective"], row["optimum"]
     if not np.isfinite(optimum.value):
         store.delete_optimum(scene, objective)
-        return {"scene": scene, "objective": objective, "reason": "no trajectory on q0's branch keeps every joint "
-                "within its velocity limit at every sample"}
+        from redbench.analysis.certified_bound import OBJECTIVE as CERTIFIED
+
+        reason = ("no start's optimised trajectory tracked the path within every limit: nothing certified"
+                  if objective == CERTIFIED else
+                  "no trajectory on q0's branch keeps every joint within its velocity limit at every sample")
+        return {"scene": scene, "objective": objective, "reason": reason}
     store.write_optimum(scene, row["digest"], optimum, row["seconds"])
     return {"scene": scene, "objective": objective, "value": optimum.value, "grid": optimum.grid,
             "bound": optimum.bound, "seconds": row["seconds"]}

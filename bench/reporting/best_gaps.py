@@ -73,6 +73,22 @@ def _off_branch(view, r, manifolds: dict) -> str | None:
     return None
 
 
+def off_the_path(r, consequence: str) -> str | None:
+    """The flag of a cell that does not track its path exactly (max position or orientation error above
+    ``EXACT_TRACKING_M``), followed by ``consequence``; None where it does."""
+    error = float(r.max_tracking_error_m)
+    if error > EXACT_TRACKING_M or _number(getattr(r, "max_orientation_error_rad", None)) > EXACT_TRACKING_M:
+        return f"NO: off the path by {error * 1e3:.3g} mm ({consequence})"
+    return None
+
+
+def too_fast(r, consequence: str) -> str | None:
+    """The flag of a cell with a step faster than its velocity limit (``speed_limit_ratio`` > 1, or unknown),
+    followed by ``consequence``; None where every step is within it."""
+    speed = _number(getattr(r, "speed_limit_ratio", None))
+    return None if speed <= 1 + 1e-9 else f"NO: {speed:.3g} × the speed limit ({consequence})"
+
+
 def cell_gaps(cells: pd.DataFrame, optima: dict[str, dict], view=None) -> pd.DataFrame:
     """Per ok cell of a scene with an optimum, at the scene's samples: ``gap_m`` (best − its min clearance),
     ``h_ratio`` (its Σ H_v over the best's; NaN where the best is 0), ``comparable`` and ``why`` (the flag; the
@@ -85,16 +101,9 @@ def cell_gaps(cells: pd.DataFrame, optima: dict[str, dict], view=None) -> pd.Dat
         clear, crit = best["max_min_clearance"], best["least_criterion"]
         if r.steps != len(clear["clearance"]) - 1:
             continue
-        error = float(r.max_tracking_error_m)
-        turn, speed = (_number(getattr(r, name, None)) for name in ("max_orientation_error_rad", "speed_limit_ratio"))
-        if error > EXACT_TRACKING_M or turn > EXACT_TRACKING_M:
-            off = f"NO: off the path by {error * 1e3:.3g} mm (not on the manifold; it may pass the best)"
-        else:
-            off = _off_branch(view, r, manifolds)
-        if off is None and not speed <= 1 + 1e-9:
-            why = f"NO: {speed:.3g} × the speed limit (it may pass the best)"
-        else:
-            why = off or "yes"
+        speed = _number(getattr(r, "speed_limit_ratio", None))
+        off = off_the_path(r, "not on the manifold; it may pass the best") or _off_branch(view, r, manifolds)
+        why = off or too_fast(r, "it may pass the best") or "yes"
         sum_h = _number(getattr(r, "sum_H", None))
         after = best.get("max_min_clearance_after_q0")
         mine_after = _number(getattr(r, "min_clearance_after_q0_m", None))

@@ -16,6 +16,7 @@ from redbench.problem.instance_names import family_of
 from redbench.reporting import figures
 from redbench.reporting.answers import answers_table
 from redbench.reporting.best_gaps import best_achievable_blocks
+from redbench.reporting.certified_gaps import certified_blocks
 from redbench.reporting.claims import MISSING, evaluate_claims
 from redbench.reporting.comparable import TIE_MARGINS, marks, rankable, tied_best
 from redbench.reporting.document import Document, Figure, Heading, Link, Paragraph, Table
@@ -425,7 +426,7 @@ def build_report(directory: str | Path) -> tuple[Path, Path]:
             doc.add(Heading("Per scene"))
             for scene in singles:
                 doc.add(scene_table(cells, scene))
-        best = best_achievable_blocks(view, cells)
+        best = best_achievable_blocks(view, cells) + certified_blocks(view, cells)
         if best:
             doc.add(Heading("Best achievable"))
             for block in best:
