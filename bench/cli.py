@@ -209,7 +209,7 @@ def _cmd_best(args: argparse.Namespace) -> int:
     def shown(row: dict) -> None:
         certified = row["objective"] == CERTIFIED
         scale, unit = (1e3, "mm") if certified or row["objective"].startswith("max_min_clearance") else (1.0, "")
-        how = (f"at least, best of {row['grid']} starts" if certified else
+        how = (f"at least, best of {row['grid']} start{'s' if row['grid'] != 1 else ''}" if certified else
                f"grid {row['grid']:>5} bound {row['bound'] * scale:.3g}")
         print(f"{row['scene']:<28} {row['objective']:<18} {row['value'] * scale:12.6g} {unit:<3} {how}  "
               f"{row['seconds']:.1f} s", flush=True)
@@ -224,7 +224,8 @@ def _cmd_best(args: argparse.Namespace) -> int:
         with sigterm_as_interrupt():
             rows = store_optima(args.dir, instances=args.instances, progress=lambda row: (stored.append(row),
                                                                                           shown(row)),
-                                families=tuple(args.family or ()), workers=check_workers(args.workers))
+                                families=tuple(args.family or ()), workers=check_workers(args.workers),
+                                starts=args.starts or CERTIFIED_STARTS)
     except KeyboardInterrupt as exc:
         print(f"redbench: interrupted: the {len(stored)} optima finished are stored in "
               f"{Path(args.dir) / 'results.sqlite'}; run `redbench best {args.dir}` again for the rest",
@@ -337,7 +338,8 @@ positive_seconds = _argument_type(float, lambda v: math.isfinite(v) and v > 0, "
 fraction = _argument_type(float, lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0")
 positive_int = _argument_type(int, lambda v: v >= 1, "a positive integer")
 # caps on the counts a user types: far above any use, low enough that a slip of the keyboard cannot hang a run
-MAX_SAMPLES, MAX_ROUNDS, MAX_INSTANCES = 100_000, 10_000, 100_000
+MAX_SAMPLES, MAX_ROUNDS, MAX_INSTANCES, MAX_STARTS = 100_000, 10_000, 100_000, 64
+CERTIFIED_STARTS = 8  # redbench.analysis.certified_bound.STARTS, without importing the solvers to parse a command
 
 
 def bounded_int(low: int, high: int):
@@ -407,6 +409,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="only these families' instances (repeatable; default: every family in the store)")
     best.add_argument("--workers", type=positive_int, default=1, metavar="N",
                       help="scenes computed on N processes at once (default 1); the store is written by one")
+    best.add_argument("--starts", type=bounded_int(1, MAX_STARTS), default=None, metavar="N",
+                      help=f"starting trajectories of the certified bound on a hand-made scene without a 1-D "
+                           f"manifold (default {CERTIFIED_STARTS}, at most {MAX_STARTS})")
     best.set_defaults(func=_cmd_best)
     explore = sub.add_parser("explore", help="write a static results explorer (HTML) for a store")
     explore.add_argument("dir", help="results directory")

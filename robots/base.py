@@ -170,6 +170,9 @@ class Robot:
     origin: str = ""  # a robot plugin's distribution, version and code digest (keys its cells); "" for the suite's
     source_files: tuple[str, ...] = ()  # files it is built from beyond the suite's code (robots/source_files.py)
     continuous_joints: tuple[str, ...] = ()  # the URDF's continuous joints, read as revolute (robots/urdf_joints.py)
+    # revolute joints whose ±π limits only write a full turn where the source gives none (the paper's planar robots):
+    # an angle past ±π is one within them (the best achievable reads them modulo 2π)
+    full_turn_joints: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         self.task_frame_id = self.model.getFrameId(self.task_frame)

@@ -162,6 +162,18 @@ def _check_velocity_limits(robot: Robot, key: str) -> None:
                                         f"that moves needs a limit > 0 (or fix it with locked = {{ {name} = VALUE }})")
 
 
+def shown_model_path(path) -> str:
+    """A model file's path as a reader can find it on any machine: from ``example-robot-data/`` on where it lies in
+    that package's share folder, relative to the working folder where it lies under it, else as given."""
+    import os
+
+    resolved = Path(str(path)).resolve()
+    parts = resolved.parts
+    if "example-robot-data" in parts:
+        return "/".join(parts[parts.index("example-robot-data"):])
+    return os.path.relpath(resolved) if resolved.is_relative_to(Path.cwd()) else str(resolved)
+
+
 def model_velocity_limits(robot: Robot) -> JointLimits:
     """The robot's published limits as its model file gives them: the velocity limits where every joint has one
     (finite, > 0; an URDF's ``<limit velocity>``), else none; no acceleration or jerk limits (no file says)."""
@@ -170,7 +182,8 @@ def model_velocity_limits(robot: Robot) -> JointLimits:
         return JointLimits(robot.name, velocity=velocity.copy(),
                            source="a robot named inline: the model file's velocity limits; no acceleration or "
                                   "jerk limits known",
-                           sources={"velocity": f"the model file's velocity limits ({robot.urdf_path})"})
+                           sources={"velocity": "the model file's velocity limits "
+                                                f"({shown_model_path(robot.urdf_path)})"})
     return JointLimits(robot.name, source="a robot named inline: its model file gives no velocity limit for every "
                                           "joint; no limits known")
 

@@ -186,4 +186,5 @@ def build() -> Robot:
         planar=True,
         draw_frames=("theta1", "theta2", "theta3", "tip"),
         urdf_path=str(URDF),
+        full_turn_joints=("theta1", "theta2", "theta3"),  # the paper gives no joint limits
     )

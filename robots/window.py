@@ -138,4 +138,5 @@ def build() -> Robot:
         planar=True,
         draw_frames=("post_base", "theta3", "theta4", "wrist"),
         urdf_path=str(URDF),
+        full_turn_joints=("theta3", "theta4"),  # the paper gives no joint limits
     )

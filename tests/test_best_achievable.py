@@ -9,12 +9,12 @@ import itertools
 import numpy as np
 import pytest
 
-from redbench.analysis.best_achievable import NotAvailable, _states, converged, solve
+from redbench.analysis.best_achievable import NotAvailable, _states, converged, solve, theta_range
 from redbench.method.registry import make_method
 from redbench.problem.catalog import load_problem
 from redbench.running.cell import harness_series
 from redbench.running.simulate import Trajectory, simulate
-from tests.test_bad_input_cli import S1_TEXT
+from tests.test_bad_input_cli import ROOT, S1_TEXT
 
 
 def _exhaustive(problem, thetas: list[np.ndarray], objective: str, scale: float = 1.0) -> float:
@@ -25,6 +25,16 @@ def _exhaustive(problem, thetas: list[np.ndarray], objective: str, scale: float 
     manifold = robot.manifold(problem.task_space)
     branch = manifold.branch_of(problem.q0)
     v_max = scale * problem.limits.velocity
+    # the planar 3R's ±π limits are a full turn (the paper gives none): any angle is one within them, and a step
+    # is the shorter way round
+    full_turn = np.array([True, True, True])
+
+    def within(q):
+        return bool(np.all((q >= robot.q_lower - 1e-12) & (q <= robot.q_upper + 1e-12) | full_turn))
+
+    def step(a, b):
+        d = b - a
+        return np.abs(np.where(full_turn, (d + np.pi) % (2 * np.pi) - np.pi, d))
     times = problem.samples.times
     ev = problem.distances()
     point = np.zeros(3)
@@ -40,7 +50,7 @@ def _exhaustive(problem, thetas: list[np.ndarray], objective: str, scale: float 
         row = []
         for theta in thetas[k - 1]:
             pt = manifold.configuration(target, np.array([theta]), branch, near=problem.q0)
-            row.append(pt.q if pt.feasible and robot.within_limits(pt.q) else None)
+            row.append(pt.q if pt.feasible and within(pt.q) else None)
         states.append(row)
     c0, h0 = measure(problem.q0)
     best = -np.inf if objective.startswith("max_min") else np.inf
@@ -48,7 +58,7 @@ def _exhaustive(problem, thetas: list[np.ndarray], objective: str, scale: float 
         qs = [problem.q0] + [states[k][i] for k, i in enumerate(sequence)]
         if any(q is None for q in qs):
             continue
-        if any(np.any(np.abs(b - a) > v_max * (times[k + 1] - times[k]) + 1e-12) for k, (a, b) in
+        if any(np.any(step(a, b) > v_max * (times[k + 1] - times[k]) + 1e-12) for k, (a, b) in
                enumerate(zip(qs, qs[1:]))):
             continue
         values = [measure(q) for q in qs[1:]]
@@ -64,17 +74,19 @@ def _exhaustive(problem, thetas: list[np.ndarray], objective: str, scale: float 
 @pytest.mark.parametrize("scale", [1.0, 0.5])
 @pytest.mark.parametrize("objective", ["max_min_clearance", "max_min_clearance_after_q0", "least_criterion"])
 def test_the_dynamic_programme_equals_exhaustive_search_on_a_short_path(tmp_path, objective, scale):
-    """S1 in 3 parts, 12 grid values of θ1 (and the 2 feasibility boundaries per sample) and a tight 2 rad/s
-    velocity limit on θ1 (so the step limits bind), and half of it (the sensitivity to an assumed limit): 14³
-    sequences searched one by one."""
+    """S1 in 3 parts, 12 grid values of θ1 over two turns (and the 4 feasibility boundaries per sample) and a tight
+    2 rad/s velocity limit on θ1 (so the step limits bind), and half of it (the sensitivity to an assumed limit):
+    16³ sequences searched one by one, every step the short way round."""
     scene = tmp_path / "short.toml"
     scene.write_text(S1_TEXT.replace("parts = 10", "parts = 3").replace(
         "[criterion]", "[limits]\nvelocity = [2.0, 10.0, 10.0]\n\n[criterion]"))
     problem = load_problem(scene)
     manifold = problem.robot.manifold("xy")
     # the DP's states: 12 grid values and the feasibility boundaries between them (2 at each sample here)
-    thetas = _states(problem, manifold, manifold.branch_of(problem.q0), np.linspace(-np.pi, np.pi, 12))[0]
-    assert [len(t) for t in thetas] == [14, 14, 14]
+    grid = np.linspace(*theta_range(problem, manifold), 12)  # θ1 over two turns: it may pass ±π
+    assert grid[0] == pytest.approx(-2 * np.pi) and grid[-1] == pytest.approx(2 * np.pi)
+    thetas = _states(problem, manifold, manifold.branch_of(problem.q0), grid)[0]
+    assert [len(t) for t in thetas] == [16, 16, 16]
     dp = solve(problem, objective, 12, limit_scale=scale)
     assert dp.value == pytest.approx(_exhaustive(problem, thetas, objective, scale), abs=1e-12)
     assert np.isfinite(dp.value)
@@ -165,6 +177,19 @@ def test_no_stepwise_run_beats_the_optimum_on_60_family_instances():
     assert bad == []
 
 
+@pytest.mark.parametrize("instance", [579, 562])
+def test_a_stepwise_run_that_passes_pi_does_not_beat_the_optimum(instance):
+    """planar3r-near-path#579 and #562, found when every instance was compared: the stepwise method's θ1 passes π
+    (3.67 and 3.21 rad; the 3R's ±π limits are a full turn written where the paper gives none), and the programme,
+    held within [−π, π] and measuring steps without wrapping, gave −2.29 mm (a collision) and 6.19 mm against
+    the stepwise run's 10.12 and 6.58 mm. Read modulo 2π it finds them; its θ1 passes π too."""
+    problem = load_problem(f"planar3r-near-path#{instance}")
+    assert _stepwise_within_the_best(problem, ("max_min_clearance", "max_min_clearance_after_q0")) == []
+    optimum = converged(problem, "max_min_clearance")
+    assert optimum.q[:, 0].max() > np.pi
+    assert optimum.value > 0.0065
+
+
 def test_no_best_achievable_without_a_one_dimensional_manifold():
     with pytest.raises(NotAvailable, match="no 1-D analytic self-motion manifold"):
         solve(load_problem("panda-spheres"), "max_min_clearance", 50)
@@ -172,34 +197,50 @@ def test_no_best_achievable_without_a_one_dimensional_manifold():
 
 def test_redbench_best_stores_the_optima_and_the_report_shows_every_gap(tmp_path, capsys):
     """Through the command line: the optima go into the store (readable after) and the report's table gives,
-    per method, min clearance, the gap (best − it) and Σ H_v over the best's, from the stored cells."""
+    per method, min clearance, the gap (best − it) and Σ H_v over the best's, from the stored cells; on a scene
+    without a 1-D manifold (panda-spheres in 6 parts) the certified achievable trajectory instead, with each
+    method's shortfall (the bound − its min clearance after q0)."""
     from redbench.cli import main
     from redbench.reporting.report import build_report
     from redbench.running.matrix import load_matrix
     from redbench.running.runner import run_matrix
     from redbench.running.store import Store
 
+    spheres = tmp_path / "spheres-short.toml"
+    spheres.write_text((ROOT / "robots" / "scenes" / "panda-spheres.toml").read_text().replace(
+        "parts = 100", "parts = 6").replace('name = "panda-spheres"', 'name = "spheres-short"'))
     matrix = tmp_path / "m.toml"
-    matrix.write_text('name = "m"\ntiming_repeats = 0\n[[groups]]\nscenes = ["paper-s2", "panda-spheres"]\n'
+    matrix.write_text('name = "m"\ntiming_repeats = 0\n[[groups]]\nscenes = ["paper-s2", "spheres-short.toml"]\n'
                       'methods = ["stepwise", "gpm"]\n')
     run_matrix(load_matrix(matrix), tmp_path / "out", progress=False)
-    assert main(["best", str(tmp_path / "out")]) == 0
+    assert main(["best", str(tmp_path / "out"), "--starts", "2"]) == 0
     printed = capsys.readouterr().out
-    # paper-s2's three objectives, and again at 0.2 and 0.5 of its assumed velocity limits
-    assert "panda-spheres" in printed and "not available" in printed and "9 optima stored" in printed
+    # paper-s2's three objectives, and again at 0.2 and 0.5 of its assumed velocity limits; the short scene's bound
+    assert "spheres-short" in printed and "not available" in printed and "10 optima stored" in printed
+    assert "certified_min_clearance_after_q0" in printed and "at least, best of" in printed
     store = Store(tmp_path / "out", readonly=True)
     optima = {(o["scene"], o["objective"]): o for o in store.optima()}
-    cells = {c["method"]: c for c in store.cells() if c["scene"] == "paper-s2"}
+    cells = {(c["scene"], c["method"]): c for c in store.cells()}
     store.close()
     best = optima[("paper-s2", "max_min_clearance")]
     assert best["q"].shape == (21, 3) and best["clearance"].min() == pytest.approx(best["value"])
     text = build_report(tmp_path / "out")[0].read_text()
     assert "## Best achievable" in text
-    gpm = cells["gpm"]["metrics"]
-    row = next(line for line in text.splitlines() if line.startswith("| gpm |") and "off the path" in line)
+    gpm = cells[("paper-s2", "gpm")]["metrics"]
+    s2 = text[text.index("Scene paper-s2: the best achievable"):]
+    row = next(line for line in s2.splitlines() if line.startswith("| gpm |") and "off the path" in line)
     gap = (best["value"] - gpm["min_clearance_m"]) * 1e3
     ratio = gpm["sum_H"] / optima[("paper-s2", "least_criterion")]["value"]
     assert f"| {gap:.3g} |" in row and f"| {ratio:.3g} |" in row
+    bound = optima[("spheres-short", "certified_min_clearance_after_q0")]
+    assert bound["clearance"][1:].min() == bound["value"] and bound["grid"] == 2  # the starts
+    section = text[text.index("Scene spheres-short: at least this good is achievable"):]
+    ok = [method for (scene, method), c in cells.items() if scene == "spheres-short" and c["status"] == "ok"]
+    assert "gpm" in ok
+    for method in ok:
+        mine = cells[("spheres-short", method)]["metrics"]["min_clearance_after_q0_m"]
+        row = next(line for line in section.splitlines() if line.startswith(f"| {method} |"))
+        assert f"| {mine * 1e3:.4g} | {(bound['value'] - mine) * 1e3:.3g} |" in row
 
 
 def test_a_familys_gap_to_the_best_achievable_is_reported(tmp_path):

@@ -81,3 +81,12 @@ def test_on_an_xyz_task_the_optimiser_raises_the_least_motion_starts_clearance(t
     assert np.isfinite(found.value)
     assert found.value > series.clearance[1:].min() + 1e-3
     assert found.max_tracking_error_m <= EXACT_TRACKING_M and found.speed_limit_ratio <= 1.0
+
+
+def test_the_command_lines_default_starts_are_the_modules():
+    """``redbench best --starts`` defaults to the module's STARTS (the command line names it without importing the
+    solvers)."""
+    from redbench import cli
+    from redbench.analysis.certified_bound import STARTS
+
+    assert cli.CERTIFIED_STARTS == STARTS

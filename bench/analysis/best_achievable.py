@@ -77,6 +77,39 @@ class NotAvailable(Exception):
     """The scene's task leaves no 1-D analytic self-motion manifold: no best achievable here."""
 
 
+def periodic_joints(robot) -> np.ndarray:
+    """Per joint, whether its angle is read modulo 2π: the robot's ``full_turn_joints``, revolute joints whose ±π
+    limits only write a full turn where the source gives none (the paper's planar robots; a real arm's limits, the
+    UR5's ±π elbow, stay limits). Such a joint may pass ±π (the stepwise method's θ1 does, on the circle of its
+    feasible interval); the programme lets it, and measures its steps modulo 2π."""
+    names = set(getattr(robot, "full_turn_joints", ()))
+    return np.array([name in names for name in robot.joint_names], bool)
+
+
+def joint_steps(robot, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``|b − a|`` per joint (broadcast), modulo 2π for :func:`periodic_joints` (the shorter way round)."""
+    step = b - a
+    return np.abs(np.where(periodic_joints(robot), np.remainder(step + np.pi, 2 * np.pi) - np.pi, step))
+
+
+def _widening(problem, manifold) -> int:
+    """How many times the span of the self-motion joint's limits :func:`theta_range` spans: 2 where it is
+    periodic, else 1."""
+    s = _joint_of(manifold)
+    return 2 if s is not None and periodic_joints(problem.robot)[s] else 1
+
+
+def theta_range(problem, manifold) -> tuple[float, float]:
+    """The range of θs the grid spans: the self-motion joint's limits (or the manifold's coordinate bounds),
+    widened by half their span (half a turn) each way where the joint is periodic (:func:`periodic_joints`), so a
+    trajectory that passes ±π stays on the grid (θs and θs ± 2π are the same configuration)."""
+    robot = problem.robot
+    low, high = self_motion_bounds(manifold, robot.q_lower, robot.q_upper)
+    if _widening(problem, manifold) == 2:
+        return low - (high - low) / 2, high + (high - low) / 2
+    return low, high
+
+
 def velocity_limits(problem, scale: float = 1.0) -> tuple[np.ndarray, str]:
     """The per-joint velocity limits the optimum obeys (SI), ``scale`` times the robot's (or the scene's), and
     where they come from."""
@@ -123,6 +156,7 @@ class Landscape:
                                                       for k in range(1, len(problem.samples.times))]
         self.evaluator = parent.evaluator if parent else problem.distances()
         self.lower, self.upper = robot.q_lower - 1e-12, robot.q_upper + 1e-12  # Robot.within_limits' tolerance
+        self.periodic = periodic_joints(robot)  # no limit to check: any angle is one within them, modulo 2π
         if parent is None:
             self.q, self.clearance, self.h = self._chains(self.grid)
         else:  # the parent's values sit at the even indices; only the midpoints are new
@@ -147,7 +181,7 @@ class Landscape:
     def _solve(self, target, thetas: np.ndarray, near: np.ndarray) -> np.ndarray:
         """Configurations at ``thetas`` (rows of NaN where infeasible or outside the joint limits)."""
         q = configurations(self.manifold, target, thetas, self.branch, near)
-        q[~np.all((q >= self.lower) & (q <= self.upper), axis=1)] = np.nan
+        q[~np.all((q >= self.lower) & (q <= self.upper) | self.periodic, axis=1)] = np.nan
         return q
 
     def _measure(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -193,22 +227,37 @@ class Landscape:
         self._states = thetas, qs, clearances, hs, (c0, self.problem.criterion.value(d0))
         return self._states
 
-    def transitions(self, k: int, s: int | None, v_max: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """The allowed steps into sample k + 1's states (index k of :meth:`states`) from sample k's: ``candidates``
-        (W × m, sample k's state indices, W the widest :func:`_predecessor_window`, in its order) and ``allowed``
-        (W × m: inside the window and every joint within ``v_max dt``). The same for every objective at these
-        limits, so computed once per sample and limits."""
+    def transitions(self, k: int, s: int | None, v_max: np.ndarray, dt: float) -> list[tuple]:
+        """The allowed steps into sample k + 1's states (index k of :meth:`states`) from sample k's, as parts
+        ``(columns, candidates, allowed)``: for the states ``columns`` (None: all m), ``candidates`` (W × their
+        count, sample k's state indices in the order of a :func:`_predecessor_window`, W its widest) and
+        ``allowed`` (inside the window and every joint within ``v_max dt``, a periodic joint's step the short way
+        round). One part, or where θs is a periodic joint two more, its windows about θs ± 2π (only the states
+        near the grid's ends have any). The same for every objective at these limits, so computed once."""
         key = (k, v_max.tobytes(), dt)
         if key not in self._transitions:
             thetas, q = self.states()[:2]
-            low, high, order = _predecessor_window(thetas, q, k, s, v_max, dt)
-            offsets = np.arange(int(np.max(high - low, initial=0)))[:, None]
-            candidates = order[np.minimum(low[None, :] + offsets, len(thetas[k - 1]) - 1)]
-            allowed = (low[None, :] + offsets < high[None, :])
+            turns = (0.0, 2 * np.pi, -2 * np.pi) if s is not None and self.periodic[s] else (0.0,)
             reach = v_max * dt + 1e-12
-            for joint in range(q[k].shape[1]):  # joint by joint: no W × m × nq temporary
-                allowed &= np.abs(q[k][:, joint][None, :] - q[k - 1][:, joint][candidates]) <= reach[joint]
-            self._transitions[key] = candidates, allowed
+            parts = []
+            for turn in turns:
+                low, high, order = _predecessor_window(thetas, q, k, s, v_max, dt, turn)
+                columns = None if turn == 0.0 else np.flatnonzero(high > low)
+                if columns is not None:
+                    if not len(columns):
+                        continue
+                    low, high = low[columns], high[columns]
+                offsets = np.arange(int(np.max(high - low, initial=0)))[:, None]
+                candidates = order[np.minimum(low[None, :] + offsets, len(thetas[k - 1]) - 1)]
+                allowed = low[None, :] + offsets < high[None, :]
+                here = q[k] if columns is None else q[k][columns]
+                for joint in range(q[k].shape[1]):  # joint by joint: no W × m × nq temporary
+                    step = here[:, joint][None, :] - q[k - 1][:, joint][candidates]
+                    if self.periodic[joint]:
+                        step = np.remainder(step + np.pi, 2 * np.pi) - np.pi
+                    allowed &= np.abs(step) <= reach[joint]
+                parts.append((columns, candidates, allowed))
+            self._transitions[key] = parts
         return self._transitions[key]
 
     def _boundaries_at(self, k: int):
@@ -277,7 +326,7 @@ def _landscape(problem, grid_points: int) -> tuple[Landscape, int | None]:
     manifold = robot.manifold(problem.task_space)
     if manifold is None or self_motion_dimension(manifold) != 1:
         raise NotAvailable(f"{problem.name}: no 1-D analytic self-motion manifold for the {problem.task_space} task")
-    low, high = self_motion_bounds(manifold, robot.q_lower, robot.q_upper)
+    low, high = theta_range(problem, manifold)
     grid = np.linspace(low, high, grid_points)
     return Landscape(problem, manifold, manifold.branch_of(problem.q0), grid), _joint_of(manifold)
 
@@ -302,21 +351,25 @@ def solve(problem, objective: str, grid_points: int, landscape: Landscape | None
     maximise = objective in CLEARANCE_OBJECTIVES
     worst = -np.inf if maximise else np.inf
     # k = 1: from q0 itself (whose clearance counts in the plain max-min only)
-    step = np.all(np.abs(q[0] - problem.q0) <= v_max * (times[1] - times[0]) + 1e-12, axis=1)
+    step = np.all(joint_steps(robot, problem.q0, q[0]) <= v_max * (times[1] - times[0]) + 1e-12, axis=1)
     first = {"max_min_clearance": np.minimum(c0, clearance[0]), "max_min_clearance_after_q0": clearance[0]}
     value = np.where(step, first[objective] if maximise else h0 + h[0], worst)
     backs = []
     for k in range(1, n - 1):  # states of sample k + 1 from those of sample k
         dt = times[k + 1] - times[k]
-        candidates, allowed = landscape.transitions(k, s, v_max, dt)
         m = len(thetas[k])
-        if len(candidates):
-            carried = np.where(allowed & np.isfinite(value[candidates]), value[candidates], worst)
-            pick = np.argmax(carried, axis=0) if maximise else np.argmin(carried, axis=0)  # the first best, in order
-            columns = np.arange(m)
-            best_prev, carried = candidates[pick, columns], carried[pick, columns]
-        else:
-            carried, best_prev = np.full(m, worst), np.zeros(m, dtype=int)
+        carried, best_prev = np.full(m, worst), np.zeros(m, dtype=int)
+        for columns, candidates, allowed in landscape.transitions(k, s, v_max, dt):
+            if not len(candidates):
+                continue
+            values = np.where(allowed & np.isfinite(value[candidates]), value[candidates], worst)
+            pick = np.argmax(values, axis=0) if maximise else np.argmin(values, axis=0)  # the first best, in order
+            rows = np.arange(values.shape[1])
+            got, prev = values[pick, rows], candidates[pick, rows]
+            where = slice(None) if columns is None else columns
+            better = got > carried[where] if maximise else got < carried[where]  # an earlier part wins a tie
+            carried[where] = np.where(better, got, carried[where])
+            best_prev[where] = np.where(better, prev, best_prev[where])
         backs.append(best_prev)
         value = np.minimum(carried, clearance[k]) if maximise else carried + h[k]
         value = np.where(np.isfinite(carried) & np.isfinite(q[k][:, 0]), value, worst)
@@ -329,20 +382,23 @@ def solve(problem, objective: str, grid_points: int, landscape: Landscape | None
         path.append(int(back[path[-1]]))
     path.reverse()  # state indices at samples 1 … N
     qs = np.vstack([problem.q0, *(q[k][i] for k, i in enumerate(path))])
+    periodic = periodic_joints(robot)  # θ and θ ± 2π are one state: the trajectory as one continuous angle from q0
+    qs[:, periodic] = np.unwrap(qs[:, periodic], axis=0)
     cs = np.array([c0, *(clearance[k][i] for k, i in enumerate(path))])
     hs = np.array([h0, *(h[k][i] for k, i in enumerate(path))])
     return Optimum(objective, float(value[end]), grid_points, float("nan"), qs, cs, hs, v_max, source)
 
 
-def _predecessor_window(thetas, q, k: int, s: int | None, v_max: np.ndarray, dt: float):
+def _predecessor_window(thetas, q, k: int, s: int | None, v_max: np.ndarray, dt: float, turn: float = 0.0):
     """For each state of sample k + 1 the range ``[low, high)`` of sample k's states, in the order ``order``,
     that can be allowed: those within ``v_j dt`` in one joint j, a necessary condition of the step limit. Where
-    θs is joint s, j = s and the order is the θs grid's own; else (the arm angle) the joint whose windows are the
-    narrowest, the states sorted by it (infeasible ones, NaN, last and never inside a window)."""
+    θs is joint s, j = s and the order is the θs grid's own (about θs + ``turn``: a periodic joint's ±2π); else
+    (the arm angle) the joint whose windows are the narrowest, the states sorted by it (infeasible ones, NaN, last
+    and never inside a window)."""
     if s is not None:
         reach = v_max[s] * dt + 1e-12
-        low = np.searchsorted(thetas[k - 1], thetas[k] - reach, "left")
-        high = np.searchsorted(thetas[k - 1], thetas[k] + reach, "right")
+        low = np.searchsorted(thetas[k - 1], thetas[k] + turn - reach, "left")
+        high = np.searchsorted(thetas[k - 1], thetas[k] + turn + reach, "right")
         return low, high, np.arange(len(thetas[k - 1]))
     best = None
     for joint in range(q[k].shape[1]):
@@ -369,7 +425,8 @@ def grid_levels(start: int = START_GRID, largest: int = MAX_GRID) -> list[int]:
 
 
 def first_grid(problem, start: int = START_GRID, largest: int = MAX_GRID, limit_scale: float = 1.0) -> int:
-    """The first grid's size: ``start``, or more where its spacing would exceed half the self-motion joint's
+    """The first grid's size: ``start`` per span of the self-motion joint's limits (twice that over a periodic
+    joint's widened range, :func:`theta_range`), or more where its spacing would exceed half the self-motion joint's
     smallest per-sample step ``v_s Δt`` (at most ``largest``), at ``limit_scale`` times the velocity limits."""
     manifold = problem.robot.manifold(problem.task_space)
     if manifold is None or self_motion_dimension(manifold) != 1:
@@ -378,8 +435,10 @@ def first_grid(problem, start: int = START_GRID, largest: int = MAX_GRID, limit_
     v_max, _ = velocity_limits(problem, limit_scale)
     # θs not a joint (the arm angle): the slowest joint's step, a heuristic (|dq/dψ| is about 1 on the iiwa)
     step = float((v_max[s] if s is not None else np.min(v_max)) * np.min(np.diff(problem.samples.times)))
-    low, high = self_motion_bounds(manifold, problem.robot.q_lower, problem.robot.q_upper)
+    low, high = theta_range(problem, manifold)
     span = float(high - low)
+    widened = _widening(problem, manifold)  # as many points per radian as the limits' range would have
+    start, largest = (start - 1) * widened + 1, (largest - 1) * widened + 1
     needed = int(np.ceil(2 * span / step)) + 1 if step > 0 else largest
     return int(min(max(start, needed), largest))
 
@@ -400,6 +459,9 @@ def converged(problem, objective: str, start: int | None = None, largest: int = 
             landscapes.append(_landscape(problem, start)[0] if not landscapes else landscapes[-1].refined())
         return landscapes[i]
 
+    manifold = None if problem is None else problem.robot.manifold(problem.task_space)
+    if manifold is not None and self_motion_dimension(manifold) == 1:
+        largest = (largest - 1) * _widening(problem, manifold) + 1  # a periodic joint's widened range
     levels = grid_levels(start, largest)
     values = [solve(problem, objective, levels[0], level(0), limit_scale)]
     for i in range(1, len(levels)):
@@ -417,10 +479,12 @@ def converged(problem, objective: str, start: int | None = None, largest: int = 
     return Optimum(**{**values[-1].__dict__, "bound": bound})
 
 
-def _cache_path(problem, objective: str, limit_scale: float = 1.0, module: str = __file__) -> Path | None:
+def _cache_path(problem, objective: str, limit_scale: float = 1.0, module: str = __file__,
+                settings: str = "") -> Path | None:
     """The disk cache file of a scene's optimum: keyed by the scene's content, the objective, the velocity
-    limits and the sources the draw of states depends on (``redbench.problem``, ``redbench.robots``, the source
-    file ``module`` that computes it, the library versions); None when the cache is off (``REDBENCH_CACHE_DIR=""``)."""
+    limits, the sources the draw of states depends on (``redbench.problem``, ``redbench.robots``, the source
+    file ``module`` that computes it, the library versions) and the computation's ``settings``; None when the
+    cache is off (``REDBENCH_CACHE_DIR=""``)."""
     from redbench.problem.families import cache_dir, generator_digest
 
     folder = cache_dir()
@@ -429,15 +493,16 @@ def _cache_path(problem, objective: str, limit_scale: float = 1.0, module: str =
     v_max, _ = velocity_limits(problem, limit_scale)
     digest = hashlib.sha256()
     for part in (problem.scene.content, objective.encode(), v_max.tobytes(), generator_digest().encode(),
-                 Path(module).read_bytes()):
+                 Path(module).read_bytes(), settings.encode()):
         digest.update(hashlib.sha256(part).digest())
     return folder.parent / "optimum" / f"{digest.hexdigest()[:24]}.json"
 
 
-def cached(problem, objective: str, compute, limit_scale: float = 1.0, module: str = __file__) -> Optimum:
-    """The Optimum ``compute()`` returns, kept on disk per scene content, objective, limits and ``module``'s source
-    (a second report reads it back in milliseconds; a damaged file is computed again)."""
-    path = _cache_path(problem, objective, limit_scale, module)
+def cached(problem, objective: str, compute, limit_scale: float = 1.0, module: str = __file__,
+           settings: str = "") -> Optimum:
+    """The Optimum ``compute()`` returns, kept on disk per scene content, objective, limits, ``module``'s source and
+    ``settings`` (a second report reads it back in milliseconds; a damaged file is computed again)."""
+    path = _cache_path(problem, objective, limit_scale, module, settings)
     if path is not None and path.is_file():
         try:
             data = json.loads(path.read_text())

@@ -311,14 +311,14 @@ def certified_bound(problem, starts: int = STARTS, seed: int = SEED) -> Certifie
                      best["speed"], tuple(values), v_max, source, seconds)
 
 
-def certified_optimum(problem) -> Optimum:
-    """:func:`certified_bound` as the store keeps an optimum (objective ``OBJECTIVE``; ``grid`` the number of
-    starts, ``bound`` NaN: it is a lower bound on the best, not the best), kept on disk per scene content and this
-    module's source (``best_achievable.cached``)."""
+def certified_optimum(problem, starts: int = STARTS) -> Optimum:
+    """:func:`certified_bound` from ``starts`` starts as the store keeps an optimum (objective ``OBJECTIVE``;
+    ``grid`` the number of starts, ``bound`` NaN: it is a lower bound on the best, not the best), kept on disk per
+    scene content, this module's source and the starts (``best_achievable.cached``)."""
 
     def compute() -> Optimum:
-        found = certified_bound(problem)
+        found = certified_bound(problem, starts)
         return Optimum(OBJECTIVE, found.value, len(found.start_values), float("nan"), found.q, found.clearance,
                        found.h, found.velocity_limits, found.limits_source)
 
-    return cached(problem, OBJECTIVE, compute, module=__file__)
+    return cached(problem, OBJECTIVE, compute, module=__file__, settings=f"starts={starts}")

@@ -17,6 +17,7 @@ from redbench.analysis.best_achievable import (
     best_achievable,
     scaled_objective,
 )
+from redbench.analysis.certified_bound import STARTS
 
 # where a scene's velocity limits are assumed (not published), its optima are also stored at these fractions of
 # them, as OBJECTIVE@SCALE (hand-made scenes only: a family's instances share their robot's assumption)
@@ -42,7 +43,7 @@ def _scene_paths(run: dict | None, names: set[str]) -> tuple[dict[str, str], str
     return {c.scene: c.scene_path for c in matrix.cells if c.scene in names}, ""
 
 
-def _optima_of(scene: str, source: str) -> list[dict]:
+def _optima_of(scene: str, source: str, starts: int = STARTS) -> list[dict]:
     """Both optima of one scene (``source`` its name or file), computed or read from the disk cache, one dict per
     objective: scene, objective, and the Optimum with its seconds, or the reason it is not available (a picklable
     job for a worker process)."""
@@ -69,7 +70,7 @@ def _optima_of(scene: str, source: str) -> list[dict]:
             except NotAvailable as exc:
                 out.append({"scene": scene, "objective": objective, "reason": str(exc)})
                 if family_of(scene) == scene:  # a hand-made scene: a certified achievable trajectory instead
-                    out.append(_certified_of(scene, problem, digest))
+                    out.append(_certified_of(scene, problem, digest, starts))
                 return out
             name = scaled_objective(objective, scale)
             out.append({"scene": scene, "objective": name, "digest": digest,
@@ -78,20 +79,21 @@ def _optima_of(scene: str, source: str) -> list[dict]:
     return out
 
 
-def _certified_of(scene: str, problem, digest: str) -> dict:
-    """The certified achievable trajectory of a scene without a 1-D manifold (``certified_bound``), as a row."""
+def _certified_of(scene: str, problem, digest: str, starts: int) -> dict:
+    """The certified achievable trajectory of a scene without a 1-D manifold (``certified_bound``, from ``starts``
+    starts), as a row."""
     import time
 
     from redbench.analysis.certified_bound import certified_optimum
 
     start = time.perf_counter()
-    optimum = certified_optimum(problem)
+    optimum = certified_optimum(problem, starts)
     return {"scene": scene, "objective": optimum.objective, "digest": digest, "optimum": optimum,
             "seconds": time.perf_counter() - start}
 
 
 def store_optima(directory, instances: int = 0, progress=None, families: tuple[str, ...] = (),
-                 workers: int = 1) -> list[dict]:
+                 workers: int = 1, starts: int = STARTS) -> list[dict]:
     """Compute (or read from the disk cache) both optima of every scene of a store's latest run that has a 1-D
     analytic manifold, and of the first ``instances`` instances of each family in it (of ``families`` only,
     when given), on ``workers`` processes, and store them beside the cells (table ``optima``, written by this
@@ -116,7 +118,7 @@ def store_optima(directory, instances: int = 0, progress=None, families: tuple[s
         known = set(scene_names())
         out = [{"scene": scene, "objective": "–", "reason": f"cannot load the scene: {lost}"}
                for scene in chosen if lost and scene not in paths and family_of(scene) == scene and scene not in known]
-        jobs = [(scene, paths.get(scene, scene)) for scene in chosen if scene not in {r["scene"] for r in out}]
+        jobs = [(scene, paths.get(scene, scene), starts) for scene in chosen if scene not in {r["scene"] for r in out}]
         if workers > 1 and len(jobs) > 1:
             # spawned, not forked: a worker inherits no open store or library threads
             # each worker dies with this process (a SIGKILL of it leaves none behind)
