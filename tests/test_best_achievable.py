@@ -9,7 +9,7 @@ import itertools
 import numpy as np
 import pytest
 
-from redbench.analysis.best_achievable import NotAvailable, _states, converged, solve, theta_range
+from redbench.analysis.best_achievable import NotAvailable, _states, converged, solve
 from redbench.method.registry import make_method
 from redbench.problem.catalog import load_problem
 from redbench.running.cell import harness_series
@@ -74,19 +74,17 @@ def _exhaustive(problem, thetas: list[np.ndarray], objective: str, scale: float 
 @pytest.mark.parametrize("scale", [1.0, 0.5])
 @pytest.mark.parametrize("objective", ["max_min_clearance", "max_min_clearance_after_q0", "least_criterion"])
 def test_the_dynamic_programme_equals_exhaustive_search_on_a_short_path(tmp_path, objective, scale):
-    """S1 in 3 parts, 12 grid values of θ1 over two turns (and the 4 feasibility boundaries per sample) and a tight
-    2 rad/s velocity limit on θ1 (so the step limits bind), and half of it (the sensitivity to an assumed limit):
-    16³ sequences searched one by one, every step the short way round."""
+    """S1 in 3 parts, 12 grid values of θ1 (and the 2 feasibility boundaries per sample) and a tight 2 rad/s
+    velocity limit on θ1 (so the step limits bind), and half of it (the sensitivity to an assumed limit): 14³
+    sequences searched one by one, every step the short way round (the 3R's joints are a full turn)."""
     scene = tmp_path / "short.toml"
     scene.write_text(S1_TEXT.replace("parts = 10", "parts = 3").replace(
         "[criterion]", "[limits]\nvelocity = [2.0, 10.0, 10.0]\n\n[criterion]"))
     problem = load_problem(scene)
     manifold = problem.robot.manifold("xy")
     # the DP's states: 12 grid values and the feasibility boundaries between them (2 at each sample here)
-    grid = np.linspace(*theta_range(problem, manifold), 12)  # θ1 over two turns: it may pass ±π
-    assert grid[0] == pytest.approx(-2 * np.pi) and grid[-1] == pytest.approx(2 * np.pi)
-    thetas = _states(problem, manifold, manifold.branch_of(problem.q0), grid)[0]
-    assert [len(t) for t in thetas] == [16, 16, 16]
+    thetas = _states(problem, manifold, manifold.branch_of(problem.q0), np.linspace(-np.pi, np.pi, 12))[0]
+    assert [len(t) for t in thetas] == [14, 14, 14]
     dp = solve(problem, objective, 12, limit_scale=scale)
     assert dp.value == pytest.approx(_exhaustive(problem, thetas, objective, scale), abs=1e-12)
     assert np.isfinite(dp.value)

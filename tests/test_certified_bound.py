@@ -90,3 +90,32 @@ def test_the_command_lines_default_starts_are_the_modules():
     from redbench.analysis.certified_bound import STARTS
 
     assert cli.CERTIFIED_STARTS == STARTS
+
+
+def test_a_familys_shortfall_table_counts_by_hand():
+    """Three instances with a certified bound of 50, 60 and 70 mm and two methods: ``a`` 10 mm short on each
+    (comparable), ``b`` 5 mm above the bound on one (comparable: counted above it) and off the path on another
+    (not comparable). Medians, counts and the above-the-bound count as computed by hand."""
+    from types import SimpleNamespace
+
+    import pandas as pd
+
+    from redbench.reporting.certified_gaps import family_certified_blocks
+
+    bounds = {"fam#0": 0.050, "fam#1": 0.060, "fam#2": 0.070}
+    optima = [{"scene": s, "objective": "certified_min_clearance_after_q0", "value": v, "grid": 8,
+               "clearance": np.zeros(11)} for s, v in bounds.items()]
+    view = SimpleNamespace(store=SimpleNamespace(optima=lambda: optima))
+    rows = []
+    for s, v in bounds.items():
+        rows.append({"scene": s, "label": "a", "status": "ok", "steps": 10, "min_clearance_after_q0_m": v - 0.010,
+                     "max_tracking_error_m": 0.0, "max_orientation_error_rad": float("nan"), "speed_limit_ratio": 0.5})
+    rows.append({"scene": "fam#0", "label": "b", "status": "ok", "steps": 10, "min_clearance_after_q0_m": 0.055,
+                 "max_tracking_error_m": 0.0, "max_orientation_error_rad": float("nan"), "speed_limit_ratio": 0.5})
+    rows.append({"scene": "fam#1", "label": "b", "status": "ok", "steps": 10, "min_clearance_after_q0_m": 0.040,
+                 "max_tracking_error_m": 1e-3, "max_orientation_error_rad": float("nan"), "speed_limit_ratio": 0.5})
+    table = family_certified_blocks("fam", view, pd.DataFrame(rows))[0]
+    a, b = table.rows
+    assert a[:3] == ["a", "3", "3"] and a[3].startswith("10 [") and a[4].startswith("10 [") and a[5] == "0"
+    assert b[:3] == ["b", "2", "1"] and b[3].startswith("-5 ") and b[5] == "1"
+    assert b[4].startswith("7.5 ")  # the median of −5 and 20 mm over all

@@ -11,7 +11,10 @@ q0's branch b, from q0 (k = 0), over a grid θ_1 … θ_M spanning the self-moti
   a stretched arm or a joint at its limit);
 * a transition (k − 1, i') → (k, i) is allowed when every joint's step obeys its velocity limit,
   ``|q_k,i − q_k−1,i'|_j ≤ v_j (t_k − t_k−1)`` (the robot's published limits as the scene tightens them,
-  else its URDF's; ``Problem.limits``);
+  else its URDF's; ``Problem.limits``); a joint whose ±π limits only write a full turn (the paper's planar
+  robots, ``Robot.full_turn_joints``) is read modulo 2π: its step the short way round, so a periodic θs also
+  steps from one end of its grid to the other (θs ± 2π: windows about each), and the optimum's angles are
+  unwrapped into one continuous trajectory from q0;
 * **max-min clearance**: ``V_k(i) = min(c_k,i, max_{i'} V_k−1(i'))`` over allowed i', c the harness's coal
   clearance (``DistanceEvaluator.measure``), the best value ``max_i V_N(i)``;
 * **max-min clearance after q0** (``max_min_clearance_after_q0``): the same over the samples k = 1 … N, q0's own
@@ -86,28 +89,15 @@ def periodic_joints(robot) -> np.ndarray:
     return np.array([name in names for name in robot.joint_names], bool)
 
 
+def short_way(step: np.ndarray) -> np.ndarray:
+    """An angle step (rad) the shorter way round, in [−π, π): ``(step + π) mod 2π − π``."""
+    return np.remainder(step + np.pi, 2 * np.pi) - np.pi
+
+
 def joint_steps(robot, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``|b − a|`` per joint (broadcast), modulo 2π for :func:`periodic_joints` (the shorter way round)."""
+    """``|b − a|`` per joint (broadcast), the short way round for :func:`periodic_joints`."""
     step = b - a
-    return np.abs(np.where(periodic_joints(robot), np.remainder(step + np.pi, 2 * np.pi) - np.pi, step))
-
-
-def _widening(problem, manifold) -> int:
-    """How many times the span of the self-motion joint's limits :func:`theta_range` spans: 2 where it is
-    periodic, else 1."""
-    s = _joint_of(manifold)
-    return 2 if s is not None and periodic_joints(problem.robot)[s] else 1
-
-
-def theta_range(problem, manifold) -> tuple[float, float]:
-    """The range of θs the grid spans: the self-motion joint's limits (or the manifold's coordinate bounds),
-    widened by half their span (half a turn) each way where the joint is periodic (:func:`periodic_joints`), so a
-    trajectory that passes ±π stays on the grid (θs and θs ± 2π are the same configuration)."""
-    robot = problem.robot
-    low, high = self_motion_bounds(manifold, robot.q_lower, robot.q_upper)
-    if _widening(problem, manifold) == 2:
-        return low - (high - low) / 2, high + (high - low) / 2
-    return low, high
+    return np.abs(np.where(periodic_joints(robot), short_way(step), step))
 
 
 def velocity_limits(problem, scale: float = 1.0) -> tuple[np.ndarray, str]:
@@ -254,7 +244,7 @@ class Landscape:
                 for joint in range(q[k].shape[1]):  # joint by joint: no W × m × nq temporary
                     step = here[:, joint][None, :] - q[k - 1][:, joint][candidates]
                     if self.periodic[joint]:
-                        step = np.remainder(step + np.pi, 2 * np.pi) - np.pi
+                        step = short_way(step)
                     allowed &= np.abs(step) <= reach[joint]
                 parts.append((columns, candidates, allowed))
             self._transitions[key] = parts
@@ -326,7 +316,7 @@ def _landscape(problem, grid_points: int) -> tuple[Landscape, int | None]:
     manifold = robot.manifold(problem.task_space)
     if manifold is None or self_motion_dimension(manifold) != 1:
         raise NotAvailable(f"{problem.name}: no 1-D analytic self-motion manifold for the {problem.task_space} task")
-    low, high = theta_range(problem, manifold)
+    low, high = self_motion_bounds(manifold, robot.q_lower, robot.q_upper)
     grid = np.linspace(low, high, grid_points)
     return Landscape(problem, manifold, manifold.branch_of(problem.q0), grid), _joint_of(manifold)
 
@@ -425,8 +415,7 @@ def grid_levels(start: int = START_GRID, largest: int = MAX_GRID) -> list[int]:
 
 
 def first_grid(problem, start: int = START_GRID, largest: int = MAX_GRID, limit_scale: float = 1.0) -> int:
-    """The first grid's size: ``start`` per span of the self-motion joint's limits (twice that over a periodic
-    joint's widened range, :func:`theta_range`), or more where its spacing would exceed half the self-motion joint's
+    """The first grid's size: ``start``, or more where its spacing would exceed half the self-motion joint's
     smallest per-sample step ``v_s Δt`` (at most ``largest``), at ``limit_scale`` times the velocity limits."""
     manifold = problem.robot.manifold(problem.task_space)
     if manifold is None or self_motion_dimension(manifold) != 1:
@@ -435,10 +424,8 @@ def first_grid(problem, start: int = START_GRID, largest: int = MAX_GRID, limit_
     v_max, _ = velocity_limits(problem, limit_scale)
     # θs not a joint (the arm angle): the slowest joint's step, a heuristic (|dq/dψ| is about 1 on the iiwa)
     step = float((v_max[s] if s is not None else np.min(v_max)) * np.min(np.diff(problem.samples.times)))
-    low, high = theta_range(problem, manifold)
+    low, high = self_motion_bounds(manifold, problem.robot.q_lower, problem.robot.q_upper)
     span = float(high - low)
-    widened = _widening(problem, manifold)  # as many points per radian as the limits' range would have
-    start, largest = (start - 1) * widened + 1, (largest - 1) * widened + 1
     needed = int(np.ceil(2 * span / step)) + 1 if step > 0 else largest
     return int(min(max(start, needed), largest))
 
@@ -459,9 +446,6 @@ def converged(problem, objective: str, start: int | None = None, largest: int = 
             landscapes.append(_landscape(problem, start)[0] if not landscapes else landscapes[-1].refined())
         return landscapes[i]
 
-    manifold = None if problem is None else problem.robot.manifold(problem.task_space)
-    if manifold is not None and self_motion_dimension(manifold) == 1:
-        largest = (largest - 1) * _widening(problem, manifold) + 1  # a periodic joint's widened range
     levels = grid_levels(start, largest)
     values = [solve(problem, objective, levels[0], level(0), limit_scale)]
     for i in range(1, len(levels)):

@@ -1,6 +1,7 @@
 """``redbench best DIR``: the best achievable of every scene of a store with a 1-D self-motion manifold (and of
-its families' first instances), computed by ``best_achievable`` (or read from its disk cache) and stored beside
-the cells; kept apart from the dynamic programme so that an edit here keeps the cached optima."""
+its families' first instances), computed by ``best_achievable`` (or read from its disk cache), and on every one
+without such a manifold a certified achievable trajectory (``certified_bound``), stored beside the cells; kept
+apart from the dynamic programme so that an edit here keeps the cached optima."""
 
 from __future__ import annotations
 
@@ -44,9 +45,10 @@ def _scene_paths(run: dict | None, names: set[str]) -> tuple[dict[str, str], str
 
 
 def _optima_of(scene: str, source: str, starts: int = STARTS) -> list[dict]:
-    """Both optima of one scene (``source`` its name or file), computed or read from the disk cache, one dict per
-    objective: scene, objective, and the Optimum with its seconds, or the reason it is not available (a picklable
-    job for a worker process)."""
+    """Every optimum of one scene (``source`` its name or file), computed or read from the disk cache, one dict per
+    objective: scene, objective, and the Optimum with its seconds, or the reason it is not available; without a 1-D
+    manifold, the certified achievable trajectory from ``starts`` starts instead (a picklable job for a worker
+    process)."""
     import time
 
     from redbench.errors import RedbenchError
@@ -69,8 +71,8 @@ def _optima_of(scene: str, source: str, starts: int = STARTS) -> list[dict]:
                 optimum = best_achievable(problem, objective, landscapes, limit_scale=scale)
             except NotAvailable as exc:
                 out.append({"scene": scene, "objective": objective, "reason": str(exc)})
-                if family_of(scene) == scene:  # a hand-made scene: a certified achievable trajectory instead
-                    out.append(_certified_of(scene, problem, digest, starts))
+                # a certified achievable trajectory instead (a family instance only when asked for by --instances)
+                out.append(_certified_of(scene, problem, digest, starts))
                 return out
             name = scaled_objective(objective, scale)
             out.append({"scene": scene, "objective": name, "digest": digest,
@@ -94,11 +96,12 @@ def _certified_of(scene: str, problem, digest: str, starts: int) -> dict:
 
 def store_optima(directory, instances: int = 0, progress=None, families: tuple[str, ...] = (),
                  workers: int = 1, starts: int = STARTS) -> list[dict]:
-    """Compute (or read from the disk cache) both optima of every scene of a store's latest run that has a 1-D
-    analytic manifold, and of the first ``instances`` instances of each family in it (of ``families`` only,
-    when given), on ``workers`` processes, and store them beside the cells (table ``optima``, written by this
-    process alone). Returns one row per scene and objective: scene, objective, value, grid, bound, seconds, or
-    the reason it is not available."""
+    """Compute (or read from the disk cache) the optima of every scene of a store's latest run that has a 1-D
+    analytic manifold and the certified achievable trajectory (from ``starts`` starts) of every one without, for
+    the hand-made scenes and the first ``instances`` instances of each family in it (of ``families`` only, when
+    given), on ``workers`` processes, and store them beside the cells (table ``optima``, written by this process
+    alone). Returns one row per scene and objective: scene, objective, value, grid, bound, seconds, or the reason
+    it is not available."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 

@@ -200,7 +200,7 @@ def _above_note(g, clear: dict, after: dict | None) -> str:
     return f"; ABOVE {' and '.join(notes)}, beyond the programme's convergence tolerance: the optimum is wrong"
 
 
-def _median_mm(gaps: pd.Series) -> str:
+def median_mm(gaps: pd.Series) -> str:
     """The median of gaps (m) in mm with its 95 % order-statistic interval; "–" without any."""
     if not len(gaps):
         return "–"
@@ -332,7 +332,7 @@ def family_gap_blocks(family: str, view, cells: pd.DataFrame, figdir: Path, refe
         # clearance may exceed the manifold's optimum by about that (the corrected QP: up to 7e-10 m)
         beyond = above_the_best(comparable.gap_m, comparable.bound_m)
         rows.append([label, str(g.scene.nunique()), str(len(comparable)),
-                     _median_mm(comparable.gap_m), _median_mm(comparable.gap_after_q0_m.dropna()),
+                     median_mm(comparable.gap_m), median_mm(comparable.gap_after_q0_m.dropna()),
                      f"{within}/{len(comparable)}" if len(comparable) else "–",
                      f"{np.median(g.gap_m) * 1e3:.3g}", str(beyond) if len(comparable) else "–"])
         data.append(g.gap_m.to_numpy() * 1e3)

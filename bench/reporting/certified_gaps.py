@@ -14,7 +14,7 @@ import pandas as pd
 
 from redbench.analysis.certified_bound import OBJECTIVE, WINDOW
 from redbench.problem.instance_names import family_of
-from redbench.reporting.best_gaps import off_the_path, too_fast
+from redbench.reporting.best_gaps import median_mm, off_the_path, too_fast
 from redbench.reporting.document import Table
 
 
@@ -56,3 +56,33 @@ def certified_blocks(view, cells: pd.DataFrame) -> list[Table]:
             ["method", "min clearance after q0 [mm]", "shortfall [mm]",
              "comparable (tracks exactly, within the step limits)"], rows))
     return blocks
+
+
+def family_certified_blocks(family: str, view, cells: pd.DataFrame) -> list[Table]:
+    """A family's shortfalls against the certified bounds of its instances that have one (``redbench best
+    --instances N``): per method the instances, how many cells are comparable, the median shortfall of those with
+    its 95 % order-statistic interval, of all, and how many comparable cells are above the bound."""
+    certified = {s: row for s, row in stored_certified(view).items() if family_of(s) == family}
+    mine = cells[cells.scene.isin(certified) & (cells.status == "ok")]
+    if mine.empty:
+        return []
+    rows = []
+    for label, group in sorted(mine.groupby("label"), key=lambda kv: kv[0]):
+        shortfall = np.array([certified[r.scene]["value"] - float(r.min_clearance_after_q0_m)
+                              for r in group.itertuples(index=False)])
+        comparable = np.array([r.steps == len(certified[r.scene]["clearance"]) - 1
+                               and off_the_path(r, "") is None and too_fast(r, "") is None
+                               for r in group.itertuples(index=False)], bool)
+        rows.append([label, str(group.scene.nunique()), str(int(comparable.sum())),
+                     median_mm(pd.Series(shortfall[comparable])), median_mm(pd.Series(shortfall)),
+                     str(int(np.count_nonzero(shortfall[comparable] < -1e-9))) if comparable.any() else "–"])
+    starts = sorted({int(row["grid"]) for row in certified.values()})
+    return [Table(
+        f"Family {family}: shortfall against the certified achievable trajectory on the {len(certified)} instances "
+        f"with one (no 1-D manifold: a trajectory optimisation from {'/'.join(map(str, starts))} starts, replayed "
+        "through the harness; a lower bound on the best min clearance after q0, so a shortfall says at least how far "
+        "a method is from the best); comparable: tracks exactly and within the step limits; the median shortfall of "
+        "the comparable cells with its 95 % order-statistic interval, and of all; comparable cells above the bound "
+        "(a better trajectory than the optimiser's, not an error)",
+        ["method", "instances", "comparable", "median shortfall [mm]", "median shortfall, all [mm]",
+         "above the bound"], rows)]

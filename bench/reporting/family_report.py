@@ -30,6 +30,7 @@ import pandas as pd  # noqa: E402
 
 from redbench.problem.instance_names import family_of  # noqa: E402
 from redbench.reporting.best_gaps import family_gap_blocks  # noqa: E402
+from redbench.reporting.certified_gaps import family_certified_blocks  # noqa: E402
 from redbench.reporting.document import Figure, Heading, Paragraph, Table  # noqa: E402
 from redbench.reporting.family_answers import family_answers_table  # noqa: E402
 from redbench.reporting.family_stats import (  # noqa: E402
@@ -494,6 +495,7 @@ def family_section(cells: pd.DataFrame, figdir: Path, summaries: dict | None = N
                                            "per-step time over the instances"))
         if view is not None:
             appendix.extend(family_gap_blocks(fc.family, view, fc.cells, figdir, fc.reference))
+            appendix.extend(family_certified_blocks(fc.family, view, fc.cells))
         figure = paired_differences_figure(fc, margin, figdir / f"family_{fc.family}_paired.png")
         if figure:
             appendix.append(Figure(figure, f"{fc.family}: paired min-clearance differences, {fc.reference} − each "
