@@ -164,7 +164,7 @@ def test_the_joint_windowed_predecessors_give_the_optimum_of_every_predecessor(m
     problem = load_problem(scene)
     windowed = {o: best_achievable.solve(problem, o, 161).value for o in best_achievable.OBJECTIVES}
 
-    def every(thetas, q, k, s, v_max, dt):
+    def every(thetas, q, k, s, v_max, dt, turn=0.0):
         n, m = len(thetas[k - 1]), len(thetas[k])
         return np.zeros(m, int), np.full(m, n), np.arange(n)
 
