@@ -10,13 +10,19 @@ xArm's xyz task (four free dimensions).
                               q_lower ≤ q_k ≤ q_upper
 
 solved by scipy's SLSQP (``scipy.optimize.minimize``: sequential least squares with the exact gradients below) from
-``STARTS`` starting trajectories. The residuals and their Jacobians are Pinocchio's: the task frame's position
-(``Robot.task_jacobian``, rows of the task space) and for a pose task ``log3(R_xᵀ R(q))`` with ``Jlog3 · Rᵀ · J_ω``;
+``STARTS`` starting trajectories, over overlapping windows of ``WINDOW`` samples (``WINDOW // 2`` apart, the
+samples either side held), swept forward then backward until a sweep raises the least clearance by less than
+1e-7 m (at most ``SWEEPS``): SLSQP is dense, and the whole of a 100-sample Panda path at once took 0.1 s per
+iteration. Each window's level starts at its least clearance and only a solve that raises it, still on the path,
+is kept, so the trajectory's least clearance never falls. The residuals and their Jacobians are Pinocchio's: the
+task frame's position (``Robot.task_jacobian``, rows of the task space) and for a pose task ``log3(R_xᵀ R(q))``
+with ``Jlog3 · Rᵀ · J_ω``;
 the pair distances and their gradients are the harness's (coal through ``DistanceEvaluator.pair_gradient``:
 ``nᵀ (J_p2 − J_p1)``). Only pairs whose distance is within ``ACTIVE_MARGIN_M`` of the level enter as constraints
-(the others cannot bind nearby); where the result's closest pair was left out, it is added and solved again.
+(the others rarely bind within one solve); a pair left out that ends below the level is added and the window
+solved again (at most ``ROUNDS`` solves).
 
-**Starts**: the path tracked by damped Gauss–Newton from the previous sample (start 0 the least joint motion; the
+**Starts**: the path tracked by least-norm Gauss–Newton from the previous sample (start 0 the least joint motion; the
 others pulled in the task's null space toward a posture drawn uniformly within the joint limits, seeded), so the
 starts follow different routes around the obstacles.
 
@@ -112,7 +118,7 @@ class _Task:
 
 
 def _tracked_start(problem, task: _Task, posture: np.ndarray | None, v_max: np.ndarray) -> np.ndarray:
-    """The path tracked from q0, each sample by damped Gauss–Newton from the last, pulled toward ``posture`` in the
+    """The path tracked from q0, each sample by least-norm Gauss–Newton from the last, pulled toward ``posture`` in the
     task's null space (None: the least motion) by the largest share of ``POSTURE_GAIN`` that keeps every joint's
     step within ``1 − 2 SLACK`` of its velocity limit and the joint limits (halved until it does)."""
     robot = problem.robot
