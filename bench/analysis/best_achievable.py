@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from redbench.robots.base import configurations, self_motion_bounds, self_motion_dimension
+from redbench.robots.planar_geometry import wrap_angles
 
 START_GRID = 100
 MAX_GRID = 3200
@@ -89,15 +90,10 @@ def periodic_joints(robot) -> np.ndarray:
     return np.array([name in names for name in robot.joint_names], bool)
 
 
-def short_way(step: np.ndarray) -> np.ndarray:
-    """An angle step (rad) the shorter way round, in [−π, π): ``(step + π) mod 2π − π``."""
-    return np.remainder(step + np.pi, 2 * np.pi) - np.pi
-
-
 def joint_steps(robot, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``|b − a|`` per joint (broadcast), the short way round for :func:`periodic_joints`."""
     step = b - a
-    return np.abs(np.where(periodic_joints(robot), short_way(step), step))
+    return np.abs(np.where(periodic_joints(robot), wrap_angles(step), step))
 
 
 def velocity_limits(problem, scale: float = 1.0) -> tuple[np.ndarray, str]:
@@ -244,7 +240,7 @@ class Landscape:
                 for joint in range(q[k].shape[1]):  # joint by joint: no W × m × nq temporary
                     step = here[:, joint][None, :] - q[k - 1][:, joint][candidates]
                     if self.periodic[joint]:
-                        step = short_way(step)
+                        step = wrap_angles(step)  # the short way round
                     allowed &= np.abs(step) <= reach[joint]
                 parts.append((columns, candidates, allowed))
             self._transitions[key] = parts

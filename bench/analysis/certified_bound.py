@@ -224,21 +224,20 @@ def _active_pairs(evaluator, Q: np.ndarray, level: float, extra: list[set]) -> l
     return active
 
 
-def _improve_block(problem, task: _Task, Q: np.ndarray, lo: int, hi: int, v_max: np.ndarray, evaluator) -> bool:
+def _improve_block(problem, task: _Task, Q: np.ndarray, lo: int, hi: int, v_max: np.ndarray, evaluator) -> None:
     """Raise the least clearance of samples lo … hi − 1 of the trajectory ``Q`` (N+1 × nq, changed in place where
     it improved and the result still tracks): solved again with the pairs a solve left out and ended below its
-    level, up to ``ROUNDS`` times. Whether it improved."""
+    level, up to ``ROUNDS`` times."""
     block = Q[lo:hi]
     level = min(evaluator.clearance(q) for q in block)
     extra = [set() for _ in block]
-    improved = False
     for _ in range(ROUNDS):
         active = _active_pairs(evaluator, block, level, extra)
         new, new_level = _Block(problem, task, Q, lo, hi, active, v_max, evaluator).solve(block, level)
         tracked = all(np.max(np.abs(task.residual(q, lo + i)[0])) <= 1e-8 for i, q in enumerate(new))
         reached = min(evaluator.clearance(q) for q in new)
         if tracked and reached > level + 1e-12:
-            block, level, improved = new, reached, True
+            block, level = new, reached
         missed = False
         for i, q in enumerate(new):  # a pair left out that ended below the solve's level: add it, solve again
             low = set(np.flatnonzero(evaluator.raw_distances(q) < new_level - 1e-9).tolist()) - set(active[i].tolist())
@@ -248,7 +247,6 @@ def _improve_block(problem, task: _Task, Q: np.ndarray, lo: int, hi: int, v_max:
         if not missed:
             break
     Q[lo:hi] = block
-    return improved
 
 
 def _blocks(samples: int) -> list[tuple[int, int]]:

@@ -24,6 +24,17 @@ def stored_certified(view) -> dict[str, dict]:
             and row["value"] is not None and np.isfinite(row["value"])}
 
 
+OTHER_SAMPLES = "other samples (its own period): not compared"
+
+
+def _comparable(r, best: dict) -> str:
+    """Whether cell ``r`` is compared with the certified trajectory ``best``: "yes", or why not (other samples,
+    off the path, too fast)."""
+    if r.steps != len(best["clearance"]) - 1:
+        return OTHER_SAMPLES
+    return off_the_path(r, "it may pass the bound") or too_fast(r, "it may pass the bound") or "yes"
+
+
 def certified_blocks(view, cells: pd.DataFrame) -> list[Table]:
     """Per hand-made scene of the run with a certified trajectory: the bound and every method's shortfall."""
     certified = {s: row for s, row in stored_certified(view).items() if family_of(s) == s and s in set(cells.scene)}
@@ -34,12 +45,12 @@ def certified_blocks(view, cells: pd.DataFrame) -> list[Table]:
         mine = cells[(cells.scene == scene) & (cells.status == "ok")]
         rows = []
         for r in mine.groupby("label", sort=True).first().reset_index().itertuples(index=False):
-            if r.steps != len(best["clearance"]) - 1:
-                rows.append([r.label, "–", "–", "other samples (its own period): not compared"])
+            why = _comparable(r, best)
+            if why == OTHER_SAMPLES:
+                rows.append([r.label, "–", "–", why])
                 continue
             after = float(r.min_clearance_after_q0_m)
             shortfall = value - after
-            why = off_the_path(r, "it may pass the bound") or too_fast(r, "it may pass the bound") or "yes"
             if why == "yes" and shortfall < -1e-9:
                 why += (f"; ABOVE the certified bound by {-shortfall * 1e3:.3g} mm: a better trajectory than the "
                         "optimiser's exists (the bound is a local optimum, not the best)")
@@ -70,9 +81,8 @@ def family_certified_blocks(family: str, view, cells: pd.DataFrame) -> list[Tabl
     for label, group in sorted(mine.groupby("label"), key=lambda kv: kv[0]):
         shortfall = np.array([certified[r.scene]["value"] - float(r.min_clearance_after_q0_m)
                               for r in group.itertuples(index=False)])
-        comparable = np.array([r.steps == len(certified[r.scene]["clearance"]) - 1
-                               and off_the_path(r, "") is None and too_fast(r, "") is None
-                               for r in group.itertuples(index=False)], bool)
+        comparable = np.array([_comparable(r, certified[r.scene]) == "yes" for r in group.itertuples(index=False)],
+                              bool)
         rows.append([label, str(group.scene.nunique()), str(int(comparable.sum())),
                      median_mm(pd.Series(shortfall[comparable])), median_mm(pd.Series(shortfall)),
                      str(int(np.count_nonzero(shortfall[comparable] < -1e-9))) if comparable.any() else "–"])
